@@ -1,0 +1,126 @@
+"""Mechanical systems: derived Christoffel symbols, velocity terms, numeric callables.
+
+Expected values: finite differences of the metric (an independent numerical derivative) and the
+textbook velocity terms of the planar two-link arm, h1 = −ml² sin q2 (2 q̇1 q̇2 + q̇2²),
+h2 = ml² sin q2 q̇1² (e.g. Spong, Hutchinson & Vidyasagar, *Robot Modeling and Control*, §7.4,
+with the seed paper's eq. 25 inertias).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toptrack.errors import DynamicsError
+from toptrack.system.callables import CallableSystem
+from toptrack.system.tensor import TensorSystem
+
+
+def christoffel_by_finite_differences(system: TensorSystem, q: np.ndarray) -> np.ndarray:
+    """Γ^i_jk = ½ a^is (∂_j a_ks + ∂_k a_sj − ∂_s a_jk) with central differences of M."""
+    n = system.n
+    h = 1e-6
+    dm = np.empty((n, n, n))  # dm[s] = ∂M/∂q_s
+    for s in range(n):
+        e = np.zeros(n)
+        e[s] = h
+        dm[s] = (system.mass_matrix(q + e) - system.mass_matrix(q - e)) / (2 * h)
+    inv = np.linalg.inv(system.mass_matrix(q))
+    first = np.empty((n, n, n))  # [s, j, k]
+    for s in range(n):
+        for j in range(n):
+            for k in range(n):
+                first[s, j, k] = 0.5 * (dm[j][k, s] + dm[k][s, j] - dm[s][j, k])
+    return np.einsum("is,sjk->ijk", inv, first)
+
+
+def test_christoffel_second_kind_matches_finite_differences(arm: TensorSystem) -> None:
+    rng = np.random.default_rng(1)
+    for q in rng.uniform(-3, 3, size=(5, 2)):
+        np.testing.assert_allclose(
+            arm.christoffel(q), christoffel_by_finite_differences(arm, q), atol=1e-8
+        )
+
+
+def test_christoffel_three_dof_with_potential() -> None:
+    # a less symmetric metric (all entries depend on q), checked the same way
+    system = TensorSystem(
+        ["a", "b", "c"],
+        [
+            ["2 + cos(b)*sin(c)", "0.3*cos(a)", "0.1*b"],
+            ["0.3*cos(a)", "1.5 + sin(c)**2", "0.2*cos(b + c)"],
+            ["0.1*b", "0.2*cos(b + c)", "1 + 0.5*cos(a)**2"],
+        ],
+        potential="g*(cos(a) + 2*sin(b)*c)",
+        parameters={"g": 9.81},
+    )
+    rng = np.random.default_rng(2)
+    for q in rng.uniform(-1, 1, size=(4, 3)):
+        np.testing.assert_allclose(
+            system.christoffel(q), christoffel_by_finite_differences(system, q), atol=1e-8
+        )
+        a, b, c = q
+        np.testing.assert_allclose(
+            system.gravity(q),
+            9.81 * np.array([-np.sin(a), 2 * np.cos(b) * c, 2 * np.sin(b)]),
+            rtol=1e-14,
+        )
+
+
+def test_velocity_term_matches_textbook_two_link(arm: TensorSystem) -> None:
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-3, 3, size=(10, 2))
+    v = rng.uniform(-2, 2, size=(10, 2))
+    s2 = np.sin(q[:, 1])
+    expected = np.column_stack([-s2 * (2 * v[:, 0] * v[:, 1] + v[:, 1] ** 2), s2 * v[:, 0] ** 2])
+    np.testing.assert_allclose(arm.velocity_term(q, v), expected, rtol=1e-13, atol=1e-15)
+
+
+def test_contravariant_form_equals_covariant_form(arm: TensorSystem) -> None:
+    # eq. (1): q̈^i = −Γ^i_jk q̇^j q̇^k + a^ij (Q_j − ∂Π/∂q^j)
+    q, v, force = np.array([0.3, 1.1]), np.array([0.7, -0.4]), np.array([1.2, -0.5])
+    gamma = arm.christoffel(q)
+    inv = np.linalg.inv(arm.mass_matrix(q))
+    expected = -np.einsum("ijk,j,k->i", gamma, v, v) + inv @ force
+    np.testing.assert_allclose(arm.forward_dynamics(q, v, force), expected, rtol=1e-13)
+
+
+def test_callable_system_from_inverse_dynamics_reproduces_tensor_system(arm: TensorSystem) -> None:
+    def inverse_dynamics(q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        c2, s2 = np.cos(q[1]), np.sin(q[1])
+        m = np.array([[3 + 2 * c2, 1 + c2], [1 + c2, 1.0]])
+        h = np.array([-s2 * (2 * v[0] * v[1] + v[1] ** 2), s2 * v[0] ** 2])
+        return m @ a + h
+
+    numeric = CallableSystem(["q1", "q2"], inverse_dynamics=inverse_dynamics)
+    q = np.array([[0.2, 1.3], [1.0, -0.4]])
+    v = np.array([[0.5, 0.1], [-1.0, 2.0]])
+    np.testing.assert_allclose(numeric.mass_matrix(q), arm.mass_matrix(q), rtol=1e-14)
+    np.testing.assert_allclose(
+        numeric.velocity_term(q, v), arm.velocity_term(q, v), rtol=1e-13, atol=1e-15
+    )
+    np.testing.assert_allclose(numeric.gravity(q), 0.0)
+
+
+def test_path_coefficients_reproduce_inverse_dynamics(arm: TensorSystem) -> None:
+    q, dq, ddq = np.array([0.4, 1.0]), np.array([1.0, -0.6]), np.array([0.2, 0.9])
+    sd, sdd = 0.8, -1.7
+    a, b, c = arm.path_coefficients(q, dq, ddq)
+    direct = arm.inverse_dynamics(q, dq * sd, dq * sdd + ddq * sd**2)
+    np.testing.assert_allclose(a * sdd + b * sd**2 + c, direct, rtol=1e-14)
+
+
+def test_singular_metric_is_reported_with_configuration() -> None:
+    system = TensorSystem(["x", "y"], [["1", "1"], ["1", "1"]])
+    with pytest.raises(DynamicsError, match=r"system.mass_matrix: is singular .* q = \[0\.1"):
+        system.check_metric(np.array([0.1, 0.2]))
+
+
+def test_non_symmetric_metric_is_rejected() -> None:
+    with pytest.raises(DynamicsError, match=r"mass_matrix\[0\]\[1\]"):
+        TensorSystem(["x", "y"], [["1", "cos(x)"], ["0", "1"]])
+
+
+def test_mass_matrix_shape_is_checked() -> None:
+    with pytest.raises(DynamicsError, match="mass_matrix: must be a 2×2 matrix"):
+        TensorSystem(["x", "y"], [["1", "0"]])
