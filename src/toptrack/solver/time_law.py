@@ -1,0 +1,79 @@
+"""The time law ``s(t)`` of a solution: a chain of smooth segments of extremal curves."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..integrate.rk import Step
+from .curves import Active, PhaseRhs
+
+__all__ = ["Segment", "TimeLaw"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Part of one integration step, placed on the solution's time axis.
+
+    The step is evaluated in its own (local) time; global time is ``local + offset``.
+    """
+
+    step: Step
+    local_lo: float
+    local_hi: float
+    offset: float
+    rhs: PhaseRhs
+    mode: int
+
+    @property
+    def t_start(self) -> float:
+        return self.local_lo + self.offset
+
+    @property
+    def t_end(self) -> float:
+        return self.local_hi + self.offset
+
+    @property
+    def active(self) -> Active:
+        return self.rhs.active
+
+
+class TimeLaw:
+    """``s(t)``, ``ṡ(t)``, ``s̈(t)`` on ``[0, duration]`` (dense, to the integrator's order)."""
+
+    def __init__(self, segments: list[Segment]):
+        segments = sorted(segments, key=lambda sg: sg.t_start)
+        self.segments = segments
+        self._starts = np.array([sg.t_start for sg in segments])
+        self.duration = float(segments[-1].t_end)
+
+    @property
+    def knots(self) -> FloatArray:
+        """Segment boundaries (including 0 and the duration)."""
+        return np.append(self._starts, self.duration)
+
+    def segment_index(self, t: ArrayLike) -> NDArray[np.int64]:
+        tt = np.asarray(t, dtype=float)
+        idx = np.searchsorted(self._starts, tt, side="right") - 1
+        return np.clip(idx, 0, len(self.segments) - 1)
+
+    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(s, ṡ, s̈)`` at times ``t`` (clipped to ``[0, duration]``)."""
+        tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        idx = self.segment_index(tt)
+        s = np.empty(tt.shape)
+        sd = np.empty(tt.shape)
+        sdd = np.empty(tt.shape)
+        for i in np.unique(idx):
+            mask = idx == i
+            seg = self.segments[int(i)]
+            local = np.clip(tt[mask] - seg.offset, seg.local_lo, seg.local_hi)
+            y = seg.step(local).reshape(2, -1)
+            s[mask], sd[mask] = y[0], y[1]
+            co = seg.rhs.limits.evaluate(y[0])
+            sdd[mask] = seg.rhs.acceleration(co, y[1])
+        return s, sd, sdd
