@@ -1,0 +1,68 @@
+"""``toptrack.solve``: minimum-time motion of a problem (the optimization front door)."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+from .errors import InputError
+from .integrate.rk import METHODS
+from .problem import Problem
+from .solution import Solution
+from .solver.phase_plane import solve_phase_plane
+
+__all__ = ["solve"]
+
+
+def solve(
+    problem: Problem,
+    *,
+    rtol: float = 1e-10,
+    method: str = "verner98",
+    verify: bool = True,
+    simulate: bool = True,
+    points_per_step: int = 100,
+) -> Solution:
+    """Solve ``problem`` by the seed paper's phase-plane algorithm.
+
+    Parameters
+    ----------
+    rtol:
+        Relative local tolerance of the Runge–Kutta integration (absolute tolerances are
+        scaled from the path length and a characteristic path velocity).
+    method:
+        ``"verner98"`` (default, Verner's 9(8) pair) or ``"dop853"`` (scipy, a cross-check).
+    verify:
+        Check every limit on a dense resampling (``points_per_step`` points per integration
+        step) of the result.
+    simulate:
+        With ``verify``, also integrate the equations of motion with the computed forces.
+    """
+    if not isinstance(problem, Problem):
+        raise InputError("problem", "must be a toptrack.Problem", type(problem).__name__)
+    if (
+        isinstance(rtol, bool)
+        or not isinstance(rtol, int | float)
+        or not math.isfinite(rtol)
+        or not 1e-14 <= rtol <= 1e-3
+    ):
+        raise InputError("rtol", "must be a number in [1e-14, 1e-3]", rtol)
+    if method not in METHODS:
+        raise InputError("method", f"must be one of {', '.join(METHODS)}", method)
+    if (
+        isinstance(points_per_step, bool)
+        or not isinstance(points_per_step, int)
+        or points_per_step < 1
+    ):
+        raise InputError("points_per_step", "must be a positive integer", points_per_step)
+    start = time.perf_counter()
+    limits = problem.projected_limits()
+    path = problem.path
+    result = solve_phase_plane(limits, path.s_start, path.s_end, method=method, rtol=rtol)
+    elapsed = time.perf_counter() - start
+    options: dict[str, Any] = {"rtol": rtol, "method": method}
+    solution = Solution(problem, result, options, elapsed)
+    if verify and solution.status == "optimal":
+        solution.verify(points_per_step=points_per_step, simulation=simulate)
+    return solution

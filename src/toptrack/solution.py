@@ -1,0 +1,244 @@
+"""The result of :func:`toptrack.solve`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import NotSolvedError
+from .problem import Problem
+from .solver.curves import MAX, Active, Curve
+from .solver.phase_plane import PhasePlaneResult
+from .trajectory import Samples, Trajectory
+from .verify import Checks, dense_check, simulate
+
+__all__ = ["Event", "Solution"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happens at time ``t`` (s) along the optimal motion.
+
+    ``s`` is the value of the progress variable there.  ``kind`` is ``"switch"`` where the
+    motion changes between maximum and minimum progress acceleration, ``"saturation"`` where
+    the saturated limit changes without such a switch.
+    """
+
+    t: float
+    s: float
+    kind: str
+    detail: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"t": self.t, "s": self.s, "kind": self.kind, "detail": self.detail}
+
+
+class Solution:
+    """Outcome of a solve.
+
+    Attributes
+    ----------
+    status:
+        ``"optimal"``; ``"infeasible"`` (no motion satisfies the limits: ``message``,
+        ``location`` and ``limit`` say where and why); ``"not_met"`` (the forward and backward
+        curves of the seed paper's algorithm do not meet — the optimum needs switch points on
+        the maximum velocity curve); ``"failed"`` (numerical failure).
+    duration:
+        Minimum time ``t₁`` (s) when optimal, else ``None``.
+    events:
+        Switches and saturation changes along the motion.
+    """
+
+    def __init__(
+        self, problem: Problem, result: PhasePlaneResult, options: dict[str, Any], solve_time: float
+    ):
+        self.problem = problem
+        self.result = result
+        self.options = options
+        self.solve_time = solve_time
+        self.status: str = result.status
+        self.message: str = result.message
+        path = problem.path
+        self.location: float | None = (
+            float(path.progress(result.location)) if result.location is not None else None
+        )
+        self.limit: str | None = result.limit
+        self.checks: Checks | None = None
+        self.trajectory: Trajectory | None = None
+        self.duration: float | None = None
+        self.events: list[Event] = []
+        if result.status == "optimal" and result.time_law is not None:
+            self.trajectory = Trajectory(problem.system, path, result.time_law)
+            self.duration = result.time_law.duration
+            self.events = self._events()
+
+    # -- events -----------------------------------------------------------------------
+    def _events(self) -> list[Event]:
+        res = self.result
+        names = self.problem.projected_limits().names
+        path = self.problem.path
+        out: list[Event] = []
+        assert res.forward is not None
+        for ev in res.forward.events:
+            out.append(
+                Event(
+                    ev.t,
+                    float(path.progress(ev.s)),
+                    "saturation",
+                    f"{ev.before.label(names)} → {ev.after.label(names)}",
+                )
+            )
+        last_fwd = res.forward.pieces[-1].active
+        first_bwd = self._backward_active_at_switch()
+        out.append(
+            Event(
+                res.t_forward,
+                float(path.progress(res.switch_s)),
+                "switch",
+                "maximum → minimum progress acceleration "
+                f"({last_fwd.label(names)} → {first_bwd.label(names)})",
+            )
+        )
+        assert self.duration is not None
+        for ev in res.backward_events:
+            # integrated backward in time: 'before' is later in time than 'after'
+            out.append(
+                Event(
+                    self.duration + ev.t,
+                    float(path.progress(ev.s)),
+                    "saturation",
+                    f"{ev.after.label(names)} → {ev.before.label(names)}",
+                )
+            )
+        out.sort(key=lambda e: e.t)
+        return out
+
+    def _backward_active_at_switch(self) -> Active:
+        tl = self.result.time_law
+        assert tl is not None
+        for seg in tl.segments:
+            if seg.mode != MAX:
+                return seg.active
+        return tl.segments[-1].active
+
+    # -- motion -----------------------------------------------------------------------
+    def _require(self) -> Trajectory:
+        if self.trajectory is None:
+            raise NotSolvedError(f"no trajectory: status is {self.status!r} ({self.message})")
+        return self.trajectory
+
+    def sample(self, rate: float) -> Samples:
+        """The motion at ``rate`` Hz (see :meth:`Trajectory.sample`)."""
+        return self._require().sample(rate)
+
+    def evaluate(self, t: Any) -> Samples:
+        """The motion at arbitrary times ``t`` (s)."""
+        return self._require().evaluate(t)
+
+    @property
+    def forward_curve(self) -> Curve | None:
+        return self.result.forward
+
+    @property
+    def backward_curve(self) -> Curve | None:
+        return self.result.backward
+
+    # -- verification -----------------------------------------------------------------
+    def verify(
+        self, points_per_step: int = 100, simulation: bool = True, simulation_rtol: float = 1e-12
+    ) -> Checks:
+        """Check every limit on a dense resampling and simulate the equations of motion."""
+        traj = self._require()
+        p = self.problem
+        viol, rel, resid, count, worst = dense_check(
+            p.system, p.path, list(p.limits), traj, points_per_step
+        )
+        sim = simulate(p.system, p.path, traj, simulation_rtol) if simulation else None
+        self.checks = Checks(viol, rel, resid, count, sim, worst)
+        return self.checks
+
+    @property
+    def max_force_violation(self) -> float:
+        checks = self.checks if self.checks is not None else self.verify(simulation=False)
+        return checks.violations.get("force", 0.0)
+
+    @property
+    def max_path_residual(self) -> float:
+        checks = self.checks if self.checks is not None else self.verify(simulation=False)
+        return checks.max_path_residual
+
+    # -- reports ----------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-serializable summary (the CLI's ``--json``)."""
+        res = self.result
+        out: dict[str, Any] = {
+            "status": self.status,
+            "message": self.message,
+            "duration": self.duration,
+            "events": [e.to_dict() for e in self.events],
+        }
+        if self.status != "optimal":
+            out["location"] = {"s": self.location, "limit": self.limit}
+        else:
+            out["switch"] = {
+                "t_forward": res.t_forward,
+                "t_backward": res.t_backward,
+                "s": float(self.problem.path.progress(res.switch_s)),
+                "progress_velocity": res.switch_sd,
+            }
+        if self.checks is not None:
+            out.update(self.checks.to_dict())
+        out["progress"] = self.problem.path.progress_name
+        out["options"] = dict(self.options)
+        stats = {"solve_time": self.solve_time}
+        for label, curve in (("forward", res.forward), ("backward", res.backward)):
+            if curve is not None:
+                stats[f"{label}_steps"] = float(len(curve.steps()))
+                stats[f"{label}_rhs_evaluations"] = float(curve.n_evals)
+        out["stats"] = stats
+        result: dict[str, Any] = _jsonable(out)
+        return result
+
+    def summary(self) -> str:
+        """A readable multi-line summary."""
+        lines = [f"status: {self.status}"]
+        if self.duration is not None:
+            lines.append(f"minimum time t1 = {self.duration:.10f} s")
+        if self.message and self.status != "optimal":
+            lines.append(f"reason: {self.message}")
+        if self.location is not None:
+            lines.append(f"where: {self.problem.path.progress_name} = {self.location:.10g}")
+        for e in self.events:
+            lines.append(
+                f"  t = {e.t:.6f} s  {self.problem.path.progress_name} = {e.s:.6g}  "
+                f"{e.kind}: {e.detail}"
+            )
+        if self.checks is not None:
+            c = self.checks
+            for kind, v in c.violations.items():
+                lines.append(f"max {kind} violation (dense, {c.dense_points} points): {v:.3g}")
+            lines.append(f"max path residual |f|: {c.max_path_residual:.3g}")
+            if c.simulation is not None:
+                sim = c.simulation
+                lines.append(
+                    "simulation of the equations of motion: path residual "
+                    f"{sim.max_path_residual:.3g}, deviation {sim.max_deviation:.3g}, final "
+                    f"position error {sim.final_position_error:.3g}, final velocity "
+                    f"{sim.final_velocity_error:.3g}"
+                )
+        return "\n".join(lines)
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value

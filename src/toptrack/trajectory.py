@@ -1,0 +1,104 @@
+"""The optimal motion in configuration space: the time law composed with the path."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InputError
+from .path.base import Path
+from .solver.time_law import TimeLaw
+from .system.base import System
+
+__all__ = ["Samples", "Trajectory"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Samples:
+    """A sampled motion.  Arrays have one row per sample.
+
+    ``t`` (s); ``q`` (rad or m), ``qd = q̇``, ``qdd = q̈`` (``(N, n)``); ``force`` the
+    generalized forces ``Q`` (N or N m, ``(N, n)``); ``s``, ``sd``, ``sdd`` the path parameter
+    and its derivatives; ``progress`` the user's progress value σ.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    force: FloatArray
+    s: FloatArray
+    sd: FloatArray
+    sdd: FloatArray
+    progress: FloatArray
+    coordinates: tuple[str, ...]
+
+    @property
+    def Q(self) -> FloatArray:
+        """Alias of ``force``: the generalized forces ``Q_j``."""
+        return self.force
+
+    def columns(self) -> tuple[list[str], FloatArray]:
+        """Header and table ``t, q…, q̇…, q̈…, Q…`` (for CSV)."""
+        names = list(self.coordinates)
+        header = (
+            ["t"]
+            + names
+            + [f"{c}_dot" for c in names]
+            + [f"{c}_ddot" for c in names]
+            + [f"Q_{c}" for c in names]
+        )
+        table = np.column_stack([self.t, self.q, self.qd, self.qdd, self.force])
+        return header, table
+
+
+class Trajectory:
+    """``q(t) = q(s(t))``, ``q̇ = q′ṡ``, ``q̈ = q′s̈ + q″ṡ²`` and ``Q`` by inverse dynamics."""
+
+    def __init__(self, system: System, path: Path, time_law: TimeLaw):
+        self.system = system
+        self.path = path
+        self.time_law = time_law
+
+    @property
+    def duration(self) -> float:
+        return self.time_law.duration
+
+    def evaluate(self, t: ArrayLike) -> Samples:
+        """The motion at times ``t`` (s).  After the end the system rests at the end point,
+        held by the static forces ``Q = ∂Π/∂q``."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        s, sd, sdd = self.time_law.evaluate(tt)
+        after = tt > self.duration
+        sd = np.where(after, 0.0, sd)
+        sdd = np.where(after, 0.0, sdd)
+        q, dq, ddq = self.path.evaluate(s)
+        qd = dq * sd[:, None]
+        qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
+        force = self.system.inverse_dynamics(q, qd, qdd)
+        return Samples(
+            tt, q, qd, qdd, force, s, sd, sdd, self.path.progress(s), tuple(self.system.coordinates)
+        )
+
+    def sample(self, rate: float) -> Samples:
+        """Samples at ``rate`` Hz: ``t_k = k / rate`` for ``k = 0 … ⌈t₁·rate⌉``.
+
+        The grid is uniform; its last sample is the first one at or after the end of the
+        motion (the system is at rest there).
+        """
+        if (
+            isinstance(rate, bool)
+            or not isinstance(rate, int | float)
+            or not math.isfinite(rate)
+            or rate <= 0
+        ):
+            raise InputError("rate", "must be a positive number of samples per second (Hz)", rate)
+        count = math.ceil(self.duration * rate - 1e-9) + 1
+        if count > 50_000_000:
+            raise InputError("rate", f"gives {count} samples; too many", rate)
+        return self.evaluate(np.arange(count) / float(rate))

@@ -1,0 +1,185 @@
+"""Independent verification of a computed motion.
+
+Two checks that do not trust the solver's own grid:
+
+1. **Dense resampling.**  The final trajectory is evaluated at ``points_per_step`` (≥ 100)
+   points in every integration step, and every limit's quantity is recomputed *directly* from
+   the motion ``(q, q̇, q̈)`` — for force limits by inverse dynamics, not through the projected
+   coefficients the solver used.  Reported: the largest violation of each limit kind (0 if
+   none) and the largest path residual ``|f^M(q)|``.
+2. **Forward simulation.**  The equations of motion (eq. 11 of the seed paper) are integrated
+   in time with scipy's DOP853 from the initial rest state, driven by the computed forces
+   ``Q(t)``, restarting at every segment boundary (the forces jump there).  Reported: how far
+   the simulated motion leaves the path, deviates from the planned ``q(t)``, and misses the
+   final rest state (eq. 5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .limits.base import Limit
+from .path.base import Path
+from .system.base import System
+from .trajectory import Trajectory
+
+__all__ = ["Checks", "SimulationReport", "dense_check", "simulate"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SimulationReport:
+    """Result of integrating the equations of motion with the computed forces."""
+
+    max_path_residual: float
+    """Largest ``|f^M(q(t))|`` of the simulated motion (0 for explicit paths)."""
+    max_deviation: float
+    """Largest ``‖q_sim(t) − q(t)‖`` (coordinate units)."""
+    final_position_error: float
+    """``‖q_sim(t₁) − q¹‖``."""
+    final_velocity_error: float
+    """``‖q̇_sim(t₁)‖`` (the motion must end at rest)."""
+    rtol: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {
+            "max_path_residual": self.max_path_residual,
+            "max_deviation": self.max_deviation,
+            "final_position_error": self.final_position_error,
+            "final_velocity_error": self.final_velocity_error,
+            "rtol": self.rtol,
+        }
+
+
+@dataclass(frozen=True)
+class Checks:
+    """Verification results of a solution."""
+
+    violations: dict[str, float]
+    """Largest violation of each limit kind on the dense resampling (same units as the limit)."""
+    relative_violations: dict[str, float]
+    """The same, divided by the magnitude of the violated bound."""
+    max_path_residual: float
+    dense_points: int
+    simulation: SimulationReport | None = None
+    worst: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Where each kind comes closest to (or beyond) its bound: ``{t, row, value, bound}``."""
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {f"max_{k}_violation": v for k, v in self.violations.items()}
+        out.update({f"max_{k}_violation_relative": v for k, v in self.relative_violations.items()})
+        out["max_path_residual"] = self.max_path_residual
+        out["dense_points"] = self.dense_points
+        if self.simulation is not None:
+            out["simulation"] = self.simulation.to_dict()
+        return out
+
+
+def dense_times(trajectory: Trajectory, points_per_step: int) -> FloatArray:
+    """``points_per_step`` uniformly spaced times in every segment of the time law (ends
+    included)."""
+    chunks = []
+    frac = np.linspace(0.0, 1.0, points_per_step + 1)
+    for seg in trajectory.time_law.segments:
+        chunks.append(seg.t_start + frac * (seg.t_end - seg.t_start))
+    return np.unique(np.concatenate(chunks))
+
+
+def dense_check(
+    system: System,
+    path: Path,
+    limits: list[Limit],
+    trajectory: Trajectory,
+    points_per_step: int = 100,
+) -> tuple[dict[str, float], dict[str, float], float, int, dict[str, dict[str, Any]]]:
+    """Largest limit violations and path residual on a dense resampling of the trajectory."""
+    t = dense_times(trajectory, points_per_step)
+    motion = trajectory.evaluate(t)
+    violations: dict[str, float] = {}
+    relative: dict[str, float] = {}
+    worst: dict[str, dict[str, Any]] = {}
+    for limit in limits:
+        lo, hi = limit.bounds(system)
+        value = limit.quantity(system, motion.q, motion.qd, motion.qdd)
+        over = np.maximum(value - hi, lo - value)
+        over = np.where(np.isfinite(over), over, -np.inf)
+        size = np.maximum(
+            np.where(np.isfinite(hi), np.abs(hi), 0), np.where(np.isfinite(lo), np.abs(lo), 0)
+        )
+        k = int(np.argmax(over))
+        i, j = np.unravel_index(k, over.shape)
+        names = limit.row_names(system)
+        violations[limit.kind] = max(violations.get(limit.kind, 0.0), float(max(over[i, j], 0.0)))
+        rel = np.where(size > 0, over / np.where(size > 0, size, 1.0), over)
+        relative[limit.kind] = max(relative.get(limit.kind, 0.0), float(max(np.max(rel), 0.0)))
+        worst[limit.kind] = {
+            "t": float(t[i]),
+            "row": names[j],
+            "value": float(value[i, j]),
+            "margin": float(-over[i, j]),
+        }
+    residual = path.residual(motion.q)
+    max_residual = float(np.max(np.abs(residual))) if residual.size else 0.0
+    return violations, relative, max_residual, len(t), worst
+
+
+def simulate(
+    system: System,
+    path: Path,
+    trajectory: Trajectory,
+    rtol: float = 1e-12,
+) -> SimulationReport:
+    """Integrate ``q̈ = FD(q, q̇, Q(t))`` with the computed ``Q(t)`` from rest at the start."""
+    from scipy.integrate import solve_ivp
+
+    n = system.n
+    q0 = path.q_start
+    q1 = path.q_end
+    scale_q = max(float(np.linalg.norm(q1 - q0)), 1e-300)
+    duration = trajectory.duration
+    scale_v = scale_q / duration
+    atol = np.concatenate([np.full(n, rtol * scale_q), np.full(n, rtol * scale_v)])
+
+    def rhs(t: float, y: FloatArray) -> FloatArray:
+        motion = trajectory.evaluate(np.array([t]))
+        acc = system.forward_dynamics(y[:n], y[n:], motion.force[0])
+        return np.concatenate([y[n:], acc])
+
+    state = np.concatenate([q0, np.zeros(n)])
+    max_resid = 0.0
+    max_dev = 0.0
+    for seg in trajectory.time_law.segments:
+        if seg.t_end <= seg.t_start:
+            continue
+        sol = solve_ivp(
+            rhs,
+            (seg.t_start, seg.t_end),
+            state,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            dense_output=True,
+        )
+        if not sol.success:
+            return SimulationReport(math.inf, math.inf, math.inf, math.inf, rtol)
+        probe = np.linspace(seg.t_start, seg.t_end, 9)
+        ys = sol.sol(probe).T
+        planned = trajectory.evaluate(probe)
+        max_dev = max(max_dev, float(np.max(np.linalg.norm(ys[:, :n] - planned.q, axis=1))))
+        res = path.residual(ys[:, :n])
+        if res.size:
+            max_resid = max(max_resid, float(np.max(np.abs(res))))
+        state = sol.y[:, -1]
+    return SimulationReport(
+        max_path_residual=max_resid,
+        max_deviation=max_dev,
+        final_position_error=float(np.linalg.norm(state[:n] - q1)),
+        final_velocity_error=float(np.linalg.norm(state[n:])),
+        rtol=rtol,
+    )
