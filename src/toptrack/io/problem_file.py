@@ -1,0 +1,233 @@
+"""YAML problem files.
+
+Numbers are SI (radians for angles).  Any number may also be a string expression in sympy
+syntax that uses the parameters and ``pi`` (``"15.8279*pi/180"``).  The schema is strict:
+missing required fields and unknown keys are :class:`~toptrack.errors.SchemaError` naming the
+field.  Example (the seed paper's case a)::
+
+    system:
+      coordinates: [q1, q2]
+      parameters: {m: 1.0, l: 1.0}
+      mass_matrix:
+        - ["m*l**2*(3 + 2*cos(q2))", "m*l**2*(1 + cos(q2))"]
+        - ["m*l**2*(1 + cos(q2))", "m*l**2"]
+      potential: "0"
+    path:
+      constraints: ["l*(cos(q1) + cos(q1 + q2) + sin(q1) + sin(q1 + q2)) - 2*l"]
+      progress: "q1"
+      start: {q: ["15.8279*pi/180", "86.4167*pi/180"]}
+      end: {q: ["33.8038*pi/180", "75.5225*pi/180"]}   # or {progress: VALUE, guess: [...]}
+    limits:
+      force: [3.0, 2.0]
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+from ..errors import InputError, SchemaError
+from ..expressions import evaluate_number
+from ..problem import Problem
+
+__all__ = ["SCHEMA", "load", "loads", "problem_from_dict"]
+
+# field -> (required, nested schema or None)
+SCHEMA: dict[str, Any] = {
+    "name": (False, None),
+    "description": (False, None),
+    "system": (
+        True,
+        {
+            "coordinates": (True, None),
+            "parameters": (False, None),
+            "mass_matrix": (True, None),
+            "potential": (False, None),
+        },
+    ),
+    "path": (
+        True,
+        {
+            "constraints": (True, None),
+            "progress": (False, None),
+            "start": (
+                True,
+                {"q": (False, None), "progress": (False, None), "guess": (False, None)},
+            ),
+            "end": (True, {"q": (False, None), "progress": (False, None), "guess": (False, None)}),
+            "endpoint_tolerance": (False, None),
+        },
+    ),
+    "limits": (
+        True,
+        {
+            "force": (False, None),
+            "torque": (False, None),
+        },
+    ),
+    "solver": (
+        False,
+        {
+            "rtol": (False, None),
+            "method": (False, None),
+        },
+    ),
+}
+
+
+def _check(data: Any, schema: dict[str, Any], prefix: str) -> None:
+    where = prefix.rstrip(".") or "problem"
+    if not isinstance(data, Mapping):
+        raise SchemaError(where, "must be a mapping (key: value)", data)
+    for key in data:
+        if key not in schema:
+            allowed = ", ".join(schema)
+            raise SchemaError(
+                f"{prefix}{key}", f"unknown field (allowed here: {allowed})", data[key]
+            )
+    for key, (required, sub) in schema.items():
+        if key not in data or data[key] is None:
+            if required:
+                raise SchemaError(
+                    f"{prefix}{key}", "missing required field", None, show_value=False
+                )
+            continue
+        if sub is not None:
+            _check(data[key], sub, f"{prefix}{key}.")
+
+
+def _list(data: Mapping[str, Any], key: str, field: str) -> list[Any]:
+    value = data[key]
+    if isinstance(value, str) or not isinstance(value, list):
+        raise SchemaError(field, "must be a list", value)
+    return value
+
+
+def _numbers(
+    value: Any, field: str, params: Mapping[str, float], *, allow_infinite: bool = False
+) -> list[float]:
+    if isinstance(value, str) or not isinstance(value, list):
+        raise SchemaError(field, "must be a list of numbers", value)
+    return [
+        evaluate_number(v, f"{field}[{i}]", params, allow_infinite=allow_infinite)
+        for i, v in enumerate(value)
+    ]
+
+
+def problem_from_dict(data: Any, *, source: str = "") -> Problem:
+    """Build a :class:`Problem` from a parsed problem file (a dict)."""
+    from ..limits.force import ForceLimit
+    from ..path.implicit import EndPoint, ImplicitPath, SymbolicEquations
+    from ..system.tensor import TensorSystem
+
+    _check(data, SCHEMA, "")
+    sysd = data["system"]
+    coords = _list(sysd, "coordinates", "system.coordinates")
+    params_raw = sysd.get("parameters") or {}
+    if not isinstance(params_raw, Mapping):
+        raise SchemaError("system.parameters", "must be a mapping name: value", params_raw)
+    matrix = _list(sysd, "mass_matrix", "system.mass_matrix")
+    try:
+        system = TensorSystem(coords, matrix, sysd.get("potential", 0) or 0, params_raw)
+    except InputError as exc:
+        raise exc.with_prefix("system.") from None
+    params = system.parameters
+
+    pathd = data["path"]
+    constraints = _list(pathd, "constraints", "path.constraints")
+
+    def endpoint(key: str) -> EndPoint:
+        d = pathd[key]
+        field = f"path.{key}"
+        has_q, has_p = d.get("q") is not None, d.get("progress") is not None
+        if has_q == has_p:
+            raise SchemaError(field, "give either q: [...] or progress: VALUE (with guess)", d)
+        if has_q:
+            if d.get("guess") is not None:
+                raise SchemaError(f"{field}.guess", "only used with progress:", d["guess"])
+            return EndPoint(q=_numbers(d["q"], f"{field}.q", params))
+        if d.get("guess") is None:
+            raise SchemaError(
+                f"{field}.guess",
+                "missing: inverse kinematics needs a starting guess",
+                None,
+                show_value=False,
+            )
+        return EndPoint(
+            progress=evaluate_number(d["progress"], f"{field}.progress", params),
+            guess=_numbers(d["guess"], f"{field}.guess", params),
+        )
+
+    start, end = endpoint("start"), endpoint("end")
+    tol_raw = pathd.get("endpoint_tolerance")
+    tol = 1e-5 if tol_raw is None else evaluate_number(tol_raw, "path.endpoint_tolerance", params)
+    try:
+        equations = SymbolicEquations(
+            system.coordinates, constraints, pathd.get("progress"), params
+        )
+        path = ImplicitPath(equations, start, end, endpoint_tolerance=tol)
+    except InputError as exc:
+        raise exc.with_prefix("path.") from None
+
+    limd = data["limits"]
+    limits = []
+    if limd.get("force") is not None and limd.get("torque") is not None:
+        raise SchemaError(
+            "limits.torque", "is a synonym of limits.force: give only one", limd["torque"]
+        )
+    for key in ("force", "torque"):
+        if limd.get(key) is not None:
+            values = _numbers(limd[key], f"limits.{key}", params, allow_infinite=True)
+            limits.append(ForceLimit(values, field=f"limits.{key}"))
+    if not limits:
+        raise SchemaError("limits", "needs at least one limit (force: [...])", dict(limd))
+    solver = data.get("solver") or {}
+    metadata: dict[str, object] = {"source": source}
+    if solver.get("rtol") is not None:
+        metadata["rtol"] = evaluate_number(solver["rtol"], "solver.rtol", params)
+    if solver.get("method") is not None:
+        metadata["method"] = solver["method"]
+    name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source else "")
+    if not isinstance(name, str):
+        raise SchemaError("name", "must be a string", name)
+    desc = data.get("description") or ""
+    if not isinstance(desc, str):
+        raise SchemaError("description", "must be a string", desc)
+    try:
+        return Problem(system, path, limits, name=name, description=desc, metadata=metadata)
+    except InputError as exc:
+        if exc.field.startswith(("system", "path", "limits")):
+            raise
+        raise exc.with_prefix("system.") from None
+
+
+def loads(text: str, *, source: str = "") -> Problem:
+    """Parse a problem from YAML text."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SchemaError(
+            source or "problem", f"is not valid YAML{where}: {problem}", None, show_value=False
+        ) from None
+    return problem_from_dict(data, source=source)
+
+
+def load(path: str | os.PathLike[str]) -> Problem:
+    """Read a problem file (YAML)."""
+    name = os.fspath(path)
+    try:
+        with open(name, encoding="utf-8") as fh:
+            text = fh.read()
+    except FileNotFoundError:
+        raise InputError("FILE", "no such problem file", name) from None
+    except IsADirectoryError:
+        raise InputError("FILE", "is a directory, not a problem file", name) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError("FILE", f"cannot be read: {exc}", name) from None
+    return loads(text, source=name)
