@@ -23,8 +23,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 
-import toptrack  # noqa: E402
-from toptrack.paper import paper_problem  # noqa: E402
+import toptrack
+from toptrack.paper import paper_problem
 
 
 def timed(fn: Callable[[], float], repeat: int) -> tuple[float, float]:
@@ -39,7 +39,7 @@ def timed(fn: Callable[[], float], repeat: int) -> tuple[float, float]:
 def toppra_runner(problem: toptrack.Problem, limits: tuple[float, float], n: int):  # type: ignore[no-untyped-def]
     import toppra
     import toppra.algorithm as algo
-    import toppra.constraint as constraint
+    from toppra import constraint
 
     toppra.setup_logging("CRITICAL")
     path = problem.path
@@ -48,8 +48,11 @@ def toppra_runner(problem: toptrack.Problem, limits: tuple[float, float], n: int
     system = problem.system
     tau = np.array([[-limits[0], limits[0]], [-limits[1], limits[1]]])
     torque = constraint.JointTorqueConstraint(
-        lambda q, qd, qdd: system.inverse_dynamics(q, qd, qdd), tau, np.zeros(2),
-        discretization_scheme=constraint.DiscretizationType.Interpolation)
+        system.inverse_dynamics,
+        tau,
+        np.zeros(2),
+        discretization_scheme=constraint.DiscretizationType.Interpolation,
+    )
 
     def run() -> float:
         grid = np.linspace(0.0, ss[-1] - ss[0], n + 1)
@@ -60,17 +63,24 @@ def toppra_runner(problem: toptrack.Problem, limits: tuple[float, float], n: int
     return run
 
 
+def _duration(problem: toptrack.Problem, rtol: float) -> float:
+    value = toptrack.solve(problem, rtol=rtol, verify=False).duration
+    assert value is not None
+    return value
+
+
 def main() -> None:
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}, numpy {np.__version__}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}, numpy {np.__version__}"
+    )
     rows = []
     for case, limits in (("a", (3.0, 2.0)), ("b", (3.0, 0.65))):
         problem = paper_problem(case)
         ref = toptrack.solve(problem, rtol=1e-13, verify=False).duration
         assert ref is not None
         for rtol in (1e-6, 1e-8, 1e-10, 1e-12):
-            value, wall = timed(lambda r=rtol: toptrack.solve(  # type: ignore[misc]
-                problem, rtol=r, verify=False).duration, 5)
+            value, wall = timed(lambda r=rtol, p=problem: _duration(p, r), 5)
             rows.append((case, f"toptrack rtol={rtol:.0e}", value, abs(value - ref) / ref, wall))
         for n in (100, 1000, 5000):
             run = toppra_runner(problem, limits, n)
