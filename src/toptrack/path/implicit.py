@@ -560,9 +560,16 @@ class ImplicitPath(Path):
                 return x
         r = np.abs(eq.values(x) - target).max(axis=1)
         scale = np.abs(eq.jacobian(x)).max(axis=(1, 2)) * self._scale
-        if np.all(np.isfinite(x)) and np.all(r <= 1e3 * _EPS * scale):
+        failed = ~(np.all(np.isfinite(x), axis=1) & (r <= 1e3 * _EPS * scale))
+        if not np.any(failed):
             return x
-        bad = int(np.argmax(~(r <= 1e3 * _EPS * scale)))
+        # beyond the end points (where Runge–Kutta stages may overshoot) a failure is a NaN,
+        # which makes the integrator shrink its step; inside, it is an error
+        outside = (s < self.s_start) | (s > self.s_end)
+        if np.all(outside[failed]):
+            x[failed] = np.nan
+            return x
+        bad = int(np.nonzero(failed & ~outside)[0][0])
         raise PathError(
             "path",
             f"cannot evaluate the path at {self.progress_name} = "
