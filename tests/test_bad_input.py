@@ -235,6 +235,12 @@ def test_cli_prints_one_line_and_exits_2(tmp_path, capsys, data, field, fragment
     assert os.listdir(tmp_path) == ["p.yaml"]
 
 
+def test_duplicate_keys_are_rejected() -> None:
+    text = yaml.safe_dump(BASE) + "limits: {force: [1.0, 1.0]}\n"
+    with pytest.raises(toptrack.SchemaError, match="duplicate key 'limits'"):
+        toptrack.loads(text)
+
+
 def test_yaml_syntax_error_names_the_line(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     problem = tmp_path / "bad.yaml"
     problem.write_text("system:\n  coordinates: [q1, q2\nlimits: {}\n")

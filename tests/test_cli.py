@@ -17,11 +17,20 @@ from toptrack.cli import main
 CASE_B = os.path.join(EXAMPLES, "paper_case_b.yaml")
 
 
-def test_json_output_has_the_documented_fields(capsys) -> None:  # type: ignore[no-untyped-def]
+@pytest.fixture(scope="module")
+def reference() -> dict[str, float]:
+    """Independent minimum times (tests/reference/two_link_line.py) for the exact ends of (23)."""
+    from reference.two_link_line import phase_plane_min_time
+
+    return {"a": phase_plane_min_time(3.0, 2.0)[0], "b": phase_plane_min_time(3.0, 0.65)[0]}
+
+
+def test_json_output_has_the_documented_fields(capsys, reference) -> None:  # type: ignore[no-untyped-def]
     assert main(["solve", CASE_B, "--json", "--no-simulate"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["status"] == "optimal"
-    assert report["duration"] == pytest.approx(1.0603582, abs=1e-6)
+    # the file's ends are the paper's rounded angles: 2e-6 from the exact ends
+    assert report["duration"] == pytest.approx(reference["b"], rel=2e-6)
     kinds = [e["kind"] for e in report["events"]]
     assert kinds == ["saturation", "switch"]
     for e in report["events"]:
@@ -31,19 +40,21 @@ def test_json_output_has_the_documented_fields(capsys) -> None:  # type: ignore[
     assert "simulation" not in report
 
 
-def test_csv_and_plot_are_written(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_csv_and_plot_are_written(tmp_path, capsys, reference) -> None:  # type: ignore[no-untyped-def]
     out_csv, out_png = tmp_path / "traj.csv", tmp_path / "fig.png"
     assert (
         main(["solve", CASE_B, "--csv", str(out_csv), "--rate", "250", "--plot", str(out_png)]) == 0
     )
     text = capsys.readouterr().out
-    assert "minimum time t1 = 1.06035" in text and "simulation of the equations" in text
+    assert "minimum time t1 = " in text and "simulation of the equations" in text
     with open(out_csv) as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == ["t", "q1", "q2", "q1_dot", "q2_dot", "q1_ddot", "q2_ddot", "Q_q1", "Q_q2"]
     table = np.array(rows[1:], dtype=float)
     np.testing.assert_allclose(np.diff(table[:, 0]), 1 / 250, rtol=1e-9)
-    assert table[-1, 0] >= 1.0603582 > table[-2, 0]
+    duration = float(text.split("minimum time t1 = ")[1].split()[0])
+    assert duration == pytest.approx(reference["b"], rel=2e-6)
+    assert table[-1, 0] >= duration > table[-2, 0]
     assert np.all(np.abs(table[:, 7]) <= 3.0 * (1 + 1e-12))
     assert np.all(np.abs(table[:, 8]) <= 0.65 * (1 + 1e-12))
     assert out_png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -64,14 +75,41 @@ limits: {torque: [0.8]}
     assert "hold the system at rest" in report["message"]
 
 
-def test_paper_command_prints_the_comparison_and_writes_figures(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_paper_command_prints_the_comparison_and_writes_figures(  # type: ignore[no-untyped-def]
+    tmp_path, capsys, reference
+) -> None:
     outdir = tmp_path / "figs"
     assert main(["paper", "--outdir", str(outdir)]) == 0
     text = capsys.readouterr().out
-    assert "(a) minimum time t1 [s]                1.042               1.041626" in text
-    assert "(b) minimum time t1 [s]                1.069               1.060358" in text
+    rows = {line.split("  ")[0]: line.split() for line in text.splitlines()}
+    assert rows["(a) minimum time t1 [s]"][-2:] == ["1.042", f"{reference['a']:.6f}"]
+    assert rows["(b) minimum time t1 [s]"][-2:] == ["1.069", f"{reference['b']:.6f}"]
     assert "contradicts" in text
     assert sorted(os.listdir(outdir)) == ["paper_case_a.png", "paper_case_b.png"]
+
+
+def test_solver_options_from_the_file_are_used(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    problem = tmp_path / "p.yaml"
+    with open(CASE_B) as fh:
+        text = fh.read() + "solver: {rtol: 1e-8, method: dop853}\n"
+    problem.write_text(text)
+    assert main(["solve", str(problem), "--json", "--no-simulate"]) == 0
+    assert json.loads(capsys.readouterr().out)["options"] == {"rtol": 1e-8, "method": "dop853"}
+    assert main(["solve", str(problem), "--json", "--no-simulate", "--rtol", "1e-11"]) == 0
+    assert json.loads(capsys.readouterr().out)["options"]["rtol"] == 1e-11  # the flag wins
+
+
+def test_nothing_is_written_for_a_problem_without_optimum(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    problem = tmp_path / "pendulum.yaml"
+    problem.write_text("""
+system: {coordinates: [q], mass_matrix: [["1"]], potential: "1 - cos(q)"}
+path: {constraints: [], start: {q: [1.0]}, end: {q: [1.2]}}
+limits: {torque: [0.8]}
+""")
+    out = tmp_path / "x.csv"
+    assert main(["solve", str(problem), "--csv", str(out)]) == 1
+    assert "--csv not written" in capsys.readouterr().err
+    assert not out.exists()
 
 
 @pytest.mark.slow

@@ -23,7 +23,18 @@ def reference_times() -> dict[str, float]:
     return {"a": phase_plane_min_time(3.0, 2.0)[0], "b": phase_plane_min_time(3.0, 0.65)[0]}
 
 
-def test_case_a_minimum_time_break_and_saturation(paper_solutions, reference_times) -> None:  # type: ignore[no-untyped-def]
+@pytest.fixture(scope="module")
+def reference_events() -> dict[str, tuple[list[float], float]]:
+    from reference.two_link_line import forward_event_times
+
+    return {"a": forward_event_times(3.0, 2.0), "b": forward_event_times(3.0, 0.65)}
+
+
+def test_case_a_minimum_time_break_and_saturation(  # type: ignore[no-untyped-def]
+    paper_solutions, reference_times, reference_events
+) -> None:
+    import numpy as np
+
     sol = paper_solutions["a"]
     assert sol.status == "optimal"
     assert sol.duration == pytest.approx(reference_times["a"], rel=1e-9)
@@ -31,13 +42,18 @@ def test_case_a_minimum_time_break_and_saturation(paper_solutions, reference_tim
     switches = [e for e in sol.events if e.kind == "switch"]
     assert [e.kind for e in sol.events] == ["switch"]
     assert switches[0].t == pytest.approx(0.521, abs=5e-4)  # paper: break at 0.521 s
+    changes, t_switch = reference_events["a"]
+    assert changes == [] and switches[0].t == pytest.approx(t_switch, rel=1e-9)
     assert "Q1 upper → Q1 lower" in switches[0].detail
-    # Q1 saturated throughout: every segment of the time law has Q1 at a bound
-    names = sol.problem.projected_limits().names
-    assert {names[sg.active.row] for sg in sol.result.time_law.segments} == {"Q1"}
+    # Q1 saturated throughout: |Q1| = 3 on a fine sampling, computed by inverse dynamics
+    motion = sol.evaluate(np.linspace(0.0, sol.duration, 5001))
+    np.testing.assert_allclose(np.abs(motion.force[:, 0]), 3.0, rtol=1e-12)
+    assert np.all(np.abs(motion.force[:, 1]) < 2.0)
 
 
-def test_case_b_structure_matches_the_paper(paper_solutions, reference_times) -> None:  # type: ignore[no-untyped-def]
+def test_case_b_structure_matches_the_paper(  # type: ignore[no-untyped-def]
+    paper_solutions, reference_times, reference_events
+) -> None:
     sol = paper_solutions["b"]
     assert sol.status == "optimal"
     assert [(e.kind, e.detail.split(" (")[0]) for e in sol.events] == [
@@ -45,7 +61,10 @@ def test_case_b_structure_matches_the_paper(paper_solutions, reference_times) ->
         ("switch", "maximum → minimum progress acceleration"),
     ]
     sat, switch = sol.events
-    # paper: Q2 upper until "about 0.396 s"; toptrack and the fine-grid reference give 0.39502
+    changes, t_switch = reference_events["b"]
+    assert sat.t == pytest.approx(changes[0], rel=1e-9)
+    assert switch.t == pytest.approx(t_switch, rel=1e-9)
+    # the paper: Q2 upper until "0.396 s" — the reference gives 0.395021, 1e-3 earlier
     assert sat.t == pytest.approx(0.396, abs=1.5e-3)
     assert switch.t == pytest.approx(0.543, abs=5e-4)  # paper: Q1 upper until 0.543 s
     assert "Q1 upper → Q1 lower" in switch.detail

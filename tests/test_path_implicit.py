@@ -129,3 +129,14 @@ def test_end_off_the_path_is_rejected() -> None:
 def test_constraint_count_must_be_n_minus_one() -> None:
     with pytest.raises(PathError, match="needs exactly n−1 = 1 equation"):
         SymbolicEquations(["q1", "q2"], [LINE, "q1 - q2"], None, {"l": 1.0})
+
+
+def test_both_ends_by_inverse_kinematics_from_one_guess() -> None:
+    from reference.two_link_line import ik_tip
+
+    eq = SymbolicEquations(["q1", "q2"], [LINE], TIP_X, {"l": 1.0})
+    guess = [15.8279 * DEG, 86.4167 * DEG]
+    path = ImplicitPath(
+        eq, EndPoint(progress=0.75, guess=guess), EndPoint(progress=0.7, guess=guess)
+    )
+    np.testing.assert_allclose(path.q_end, ik_tip(0.7, 1.3), atol=1e-13)

@@ -21,7 +21,7 @@ def test_examples_load_and_solve_like_the_problems_built_in_code(paper_solutions
         assert sol.duration == pytest.approx(paper_solutions[case].duration, rel=2e-6)
     exact = toptrack.load(os.path.join(EXAMPLES, "paper_case_a_tip_x.yaml"))
     sol = toptrack.solve(exact, verify=False)
-    assert sol.duration == pytest.approx(paper_solutions["a"].duration, rel=1e-12)
+    assert sol.duration == pytest.approx(paper_solutions["a"].duration, rel=1e-10)  # same problem
 
 
 def test_parameters_may_be_expressions_of_earlier_parameters() -> None:

@@ -59,3 +59,18 @@ def test_same_input_same_output_bit_for_bit(paper_problems) -> None:  # type: ig
     assert first.duration == second.duration
     a, b = first.sample(997.0), second.sample(997.0)
     assert np.array_equal(a.q, b.q) and np.array_equal(a.force, b.force)
+
+
+def test_an_offset_progress_variable_keeps_the_accuracy(paper_problems, paper_solutions) -> None:  # type: ignore[no-untyped-def]
+    # the same path with progress x + 1e6: the phase plane is integrated relative to its start,
+    # so only the rounding of s itself (ε·1e6 ≈ 2e-10 of a 0.25 m motion) is lost
+    base = paper_problems["b"]
+    eq = SymbolicEquations(["q1", "q2"], [LINE], f"{TIP_X} + 1e6", {"l": 1.0})
+    path = ImplicitPath(eq, base.path.q_start, base.path.q_end)
+    problem = toptrack.Problem(base.system, path, base.limits)
+    coarse = toptrack.solve(problem)
+    fine = toptrack.solve(problem, rtol=1e-12, verify=False)
+    assert abs(coarse.duration - fine.duration) / fine.duration < 1e-9
+    assert coarse.duration == pytest.approx(paper_solutions["b"].duration, rel=1e-8)
+    assert [e.kind for e in coarse.events] == ["saturation", "switch"]
+    assert coarse.checks.relative_violations["force"] < 1e-12

@@ -124,3 +124,51 @@ def test_non_symmetric_metric_is_rejected() -> None:
 def test_mass_matrix_shape_is_checked() -> None:
     with pytest.raises(DynamicsError, match="mass_matrix: must be a 2×2 matrix"):
         TensorSystem(["x", "y"], [["1", "0"]])
+
+
+def test_symbolic_second_kind_christoffel_and_inverse_metric(arm: TensorSystem) -> None:
+    import sympy as sp
+
+    q1, q2 = arm.symbols
+    gamma = sp.lambdify((q1, q2), arm.christoffel_second_kind, "numpy")
+    inverse = sp.lambdify((q1, q2), arm.inverse_metric, "numpy")
+    for q in np.random.default_rng(4).uniform(-3, 3, size=(4, 2)):
+        np.testing.assert_allclose(
+            np.array(gamma(*q), dtype=float), christoffel_by_finite_differences(arm, q), atol=1e-8
+        )
+        np.testing.assert_allclose(
+            np.array(inverse(*q), dtype=float) @ arm.mass_matrix(q), np.eye(2), atol=1e-13
+        )
+
+
+@pytest.mark.parametrize("variant", ["inverse_dynamics", "matrices"])
+def test_solving_with_numeric_callables_gives_the_reference_time(variant: str) -> None:
+    import toptrack
+    from conftest import DEG, LINE, TIP_X
+    from reference.two_link_line import phase_plane_min_time
+    from toptrack.limits import ForceLimit
+    from toptrack.path.implicit import EndPoint, ImplicitPath, SymbolicEquations
+
+    def mass(q: np.ndarray) -> np.ndarray:
+        c2 = np.cos(q[1])
+        return np.array([[3 + 2 * c2, 1 + c2], [1 + c2, 1.0]])
+
+    def velocity(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        s2 = np.sin(q[1])
+        return np.array([-s2 * (2 * v[0] * v[1] + v[1] ** 2), s2 * v[0] ** 2])
+
+    if variant == "matrices":
+        system = CallableSystem(["q1", "q2"], mass_matrix=mass, velocity_term=velocity)
+    else:
+        system = CallableSystem(
+            ["q1", "q2"], inverse_dynamics=lambda q, v, a: mass(q) @ a + velocity(q, v)
+        )
+    eq = SymbolicEquations(["q1", "q2"], [LINE], TIP_X, {"l": 1.0})
+    path = ImplicitPath(
+        eq,
+        EndPoint(progress=0.75, guess=[15 * DEG, 85 * DEG]),
+        EndPoint(progress=0.5, guess=[35 * DEG, 75 * DEG]),
+    )
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit([3.0, 0.65])]), simulate=False)
+    assert sol.duration == pytest.approx(phase_plane_min_time(3.0, 0.65)[0], rel=1e-9)
+    assert sol.checks.relative_violations["force"] < 1e-12

@@ -97,7 +97,11 @@ def _solve(args: argparse.Namespace) -> int:
     solution = solve(problem, simulate=not args.no_simulate, **options)  # type: ignore[arg-type]
     if solution.status == "optimal":
         if args.csv is not None:
-            write_csv(args.csv, solution.sample(rate))
+            try:
+                samples = solution.sample(rate)
+            except InputError as exc:
+                raise exc.with_prefix("--") from None
+            write_csv(args.csv, samples)
         if args.plot is not None:
             from .plot import plot_solution
 
@@ -112,6 +116,9 @@ def _solve(args: argparse.Namespace) -> int:
                 print(f"wrote {args.csv} ({rate:g} Hz)")
             if args.plot is not None:
                 print(f"wrote {args.plot}")
+    unwritten = [flag for flag, value in (("--csv", args.csv), ("--plot", args.plot)) if value]
+    if solution.status != "optimal" and unwritten:
+        print(f"toptrack: no optimal motion: {', '.join(unwritten)} not written", file=sys.stderr)
     return 0 if solution.status == "optimal" else 1
 
 

@@ -81,6 +81,24 @@ _BINOPS: dict[type, Callable[[Any, Any], Any]] = {
 }
 
 
+def _power(base: Any, exponent: Any) -> Any:
+    """``base ** exponent``; numeric powers that would be astronomically large (sympy keeps
+    integers exact: ``10**10**10`` would never finish) are evaluated in floating point."""
+    if isinstance(base, sp.Number) and isinstance(exponent, sp.Number):
+        b, e = float(base), float(exponent)
+        exact = (
+            isinstance(base, sp.Integer)
+            and isinstance(exponent, sp.Integer)
+            and (b == 0 or abs(e) * math.log10(max(abs(b), 2.0)) < 300)
+        )
+        if not exact:
+            try:
+                return sp.Float(math.pow(b, e), 17)
+            except (OverflowError, ValueError):
+                return sp.zoo  # reported below as not finite
+    return base**exponent
+
+
 def parse_expression(
     value: Any, field: str, symbols: Mapping[str, sp.Symbol] | None = None
 ) -> sp.Expr:
@@ -130,7 +148,10 @@ def parse_expression(
                 field, f"uses unknown name {node.id!r} (names allowed here: {allowed})", value
             )
         if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
-            return _BINOPS[type(node.op)](build(node.left), build(node.right))
+            left, right = build(node.left), build(node.right)
+            if isinstance(node.op, ast.Pow):
+                return _power(left, right)
+            return _BINOPS[type(node.op)](left, right)
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
             operand = build(node.operand)
             return -operand if isinstance(node.op, ast.USub) else operand

@@ -59,7 +59,14 @@ def solve(
     start = time.perf_counter()
     limits = problem.projected_limits()
     path = problem.path
-    result = solve_phase_plane(limits, path.s_start, path.s_end, method=method, rtol=rtol)
+    result = solve_phase_plane(
+        limits,
+        path.s_start,
+        path.s_end,
+        method=method,
+        rtol=rtol,
+        where=lambda s: f"{path.progress_name} = {float(path.progress(s)):.10g}",
+    )
     elapsed = time.perf_counter() - start
     options: dict[str, Any] = {"rtol": rtol, "method": method}
     solution = Solution(problem, result, options, elapsed)

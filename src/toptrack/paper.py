@@ -105,35 +105,45 @@ def run_paper(outdir: str | None = None, *, rtol: float = 1e-10) -> tuple[str, d
     q1 = [v / DEG for v in a.problem.path.q_end]
     sa, sb = cases["a"].saturation, cases["b"].saturation
     ta, tb = a.result, b.result
+
+    def until(stretches: list[tuple[float, float, str]], label: str) -> str:
+        ends = [t1 for _, t1, lab in stretches if lab == label]
+        return f"{ends[0]:.6f}" if ends else f"never ({label} not saturated)"
+
+    def describe(stretches: list[tuple[float, float, str]]) -> str:
+        return " then ".join(f"{lab} [{t0:.3f}, {t1:.3f}]" for t0, t1, lab in stretches)
+
     rows: list[tuple[str, str, str]] = [
         ("q(t0) by IK from x_M = 0.75 m [deg]", "15.8279, 86.4167", f"{q0[0]:.4f}, {q0[1]:.4f}"),
         ("q(t1) by IK from x_M = 0.50 m [deg]", "33.8038, 75.5225", f"{q1[0]:.4f}, {q1[1]:.4f}"),
         ("(a) minimum time t1 [s]", "1.042", f"{a.duration:.6f}"),
         ("(a) break of Q1 (switch) at t [s]", "0.521", f"{ta.t_forward:.6f}"),
-        (
-            "(a) saturated control",
-            "Q1 throughout",
-            " then ".join(f"{lab} [{t0:.3f}, {t1:.3f}]" for t0, t1, lab in sa),
-        ),
-        ("(b) Q2 on its upper bound until t [s]", "0.396", f"{sb[0][1]:.6f}"),
-        ("(b) Q1 on its upper bound until t [s]", "0.543", f"{tb.t_forward:.6f}"),
-        ("(b) then Q1 on its lower bound", "to the end", f"{sb[-1][2]} to {sb[-1][1]:.6f}"),
+        ("(a) saturated control", "Q1 throughout", describe(sa)),
+        ("(b) Q2 on its upper bound until t [s]", "0.396", until(sb, "Q2 upper")),
+        ("(b) Q1 on its upper bound until t [s]", "0.543", until(sb, "Q1 upper")),
+        ("(b) saturated control", "Q2+, Q1+, then Q1-", describe(sb)),
         ("(b) minimum time t1 [s]", "1.069", f"{b.duration:.6f}"),
     ]
     width = max(len(r[0]) for r in rows)
     lines = [f"{'quantity':<{width}}  {'paper':<18}  toptrack", "-" * (width + 50)]
     lines += [f"{q:<{width}}  {p:<18}  {t}" for q, p, t in rows]
-    bound = tb.t_forward + ta.t_backward
+    same_final = sa[-1][2] == sb[-1][2]
+    bound = PAPER["b"]["q1_upper_until"] + ta.t_backward
+    lines += ["", "Consistency of the paper's t1 = 1.069 s for case (b):"]
+    if same_final and tb.t_backward <= ta.t_backward and bound < PAPER["b"]["t1"]:
+        lines += [
+            f"  the final phase of (b) ({sb[-1][2]}, from rest backward) is the same motion as "
+            f"the final phase of (a), over a shorter stretch of path: t''(b) = "
+            f"{tb.t_backward:.6f} s <= t''(a) = {ta.t_backward:.6f} s.",
+            f"  So even with the paper's own switch time, t1(b) < 0.543 + {ta.t_backward:.4f} = "
+            f"{bound:.4f} s < 1.069 s: the paper's figure contradicts its switch time and "
+            "case (a).",
+        ]
+    else:
+        lines += ["  the comparison of the final phases of (a) and (b) does not decide it."]
     lines += [
-        "",
-        "Consistency of the paper's t1 = 1.069 s for case (b):",
-        "  the final phase of (b) (Q1 at its lower bound, from rest backward) is the same",
-        f"  motion as the final phase of (a), over a shorter stretch of path: t''(b) = "
-        f"{tb.t_backward:.6f} s <= t''(a) = {ta.t_backward:.6f} s.",
-        f"  So t1(b) = t'(b) + t''(b) < {tb.t_forward:.3f} + {ta.t_backward:.3f} = {bound:.4f} s "
-        f"< 1.069 s: the paper's figure contradicts its own switch time 0.543 s and case (a).",
-        f"  toptrack: t1(b) = {b.duration:.6f} s (an independent fine-grid discretization in the "
-        "test suite agrees).",
+        f"  toptrack: t1(b) = {b.duration:.6f} s (an independent fine-grid discretization "
+        "in the test suite agrees)."
     ]
     report: dict[str, Any] = {
         "a": a.to_dict(),

@@ -23,7 +23,7 @@ def _curve_points(curve: Any, path: Any) -> tuple[np.ndarray, np.ndarray]:
     for step in curve.steps():
         t = np.linspace(step.t0, step.t1, 24)
         y = step(t).reshape(2, -1)
-        xs.append(path.progress(y[0]))
+        xs.append(path.progress(curve.origin + y[0]))
         ys.append(y[1])
     if not xs:
         return np.zeros(0), np.zeros(0)

@@ -51,9 +51,7 @@ class Problem:
                 raise InputError(f"limits[{k}]", "must be a toptrack Limit", type(limit).__name__)
             limit.row_names(self.system)  # validates sizes against the system
         self.limits = limits
-        s = np.linspace(self.path.s_start, self.path.s_end, 33)
-        q = self.path.evaluate(s)[0]
-        self.system.check_metric(q)
+        _check_metric_along(self.system, self.path)
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -62,3 +60,32 @@ class Problem:
     def projected_limits(self) -> ProjectedLimits:
         """The limits projected on the path (what the phase-plane solver sees)."""
         return ProjectedLimits(self.system, self.path, self.limits)
+
+
+def _conditioning(system: System, path: Path, s: np.ndarray) -> np.ndarray:
+    eig = np.linalg.eigvalsh(system.mass_matrix(path.evaluate(s)[0]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.asarray(eig[:, 0] / np.abs(eig[:, -1]), dtype=float)
+
+
+def _check_metric_along(system: System, path: Path) -> None:
+    """The mass matrix must be symmetric positive definite all along the path.
+
+    Checked at 257 points, then each local minimum of ``λ_min/λ_max`` is refined by a bounded
+    scalar minimization, so an isolated singular point between samples is found too.
+    """
+    from scipy.optimize import minimize_scalar
+
+    s = np.linspace(path.s_start, path.s_end, 257)
+    q = path.evaluate(s)[0]
+    system.check_metric(q)  # symmetric, finite, positive definite at the samples
+    ratio = _conditioning(system, path, s)
+    interior = np.nonzero((ratio[1:-1] <= ratio[:-2]) & (ratio[1:-1] <= ratio[2:]))[0] + 1
+    for i in interior[np.argsort(ratio[interior])][:4]:
+        res = minimize_scalar(
+            lambda x: float(_conditioning(system, path, np.array([x]))[0]),
+            bounds=(s[i - 1], s[i + 1]),
+            method="bounded",
+            options={"xatol": 1e-14 * (path.s_end - path.s_start)},
+        )
+        system.check_metric(path.evaluate(np.array([res.x]))[0])

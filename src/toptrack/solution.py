@@ -13,7 +13,7 @@ from .problem import Problem
 from .solver.curves import MAX, Active, Curve
 from .solver.phase_plane import PhasePlaneResult
 from .trajectory import Samples, Trajectory
-from .verify import Checks, dense_check, simulate
+from .verify import Checks, dense_check, judge, simulate
 
 __all__ = ["Event", "Solution"]
 
@@ -157,8 +157,14 @@ class Solution:
             p.system, p.path, list(p.limits), traj, points_per_step
         )
         sim = simulate(p.system, p.path, traj, simulation_rtol) if simulation else None
-        self.checks = Checks(viol, rel, resid, count, sim, worst)
-        return self.checks
+        checks = Checks(viol, rel, resid, count, sim, worst)
+        size = float(np.linalg.norm(p.path.q_end - p.path.q_start))
+        checks.failures.extend(judge(checks, size))
+        self.checks = checks
+        if checks.failures and self.status == "optimal":
+            self.status = "failed"
+            self.message = "verification failed: " + "; ".join(checks.failures)
+        return checks
 
     @property
     def max_force_violation(self) -> float:

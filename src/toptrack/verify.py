@@ -69,7 +69,13 @@ class Checks:
     dense_points: int
     simulation: SimulationReport | None = None
     worst: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """Where each kind comes closest to (or beyond) its bound: ``{t, row, value, bound}``."""
+    """Where each kind comes closest to (or beyond) its bound: ``{t, row, value, margin}``."""
+    failures: list[str] = field(default_factory=list)
+    """What is wrong with the motion, if anything (empty: verified)."""
+
+    @property
+    def passed(self) -> bool:
+        return not self.failures
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {f"max_{k}_violation": v for k, v in self.violations.items()}
@@ -78,7 +84,35 @@ class Checks:
         out["dense_points"] = self.dense_points
         if self.simulation is not None:
             out["simulation"] = self.simulation.to_dict()
+        out["verified"] = self.passed
+        if self.failures:
+            out["verification_failures"] = list(self.failures)
         return out
+
+
+VIOLATION_TOLERANCE = 1e-9
+"""Largest relative violation of a bound accepted on the dense resampling."""
+DEVIATION_TOLERANCE = 1e-4
+"""Largest drift of the open-loop simulation, relative to the size of the motion, before a
+result is declared wrong (generous: open-loop errors may grow on unstable dynamics)."""
+
+
+def judge(checks: Checks, motion_size: float) -> list[str]:
+    """The verification failures of ``checks`` (empty if the motion is verified)."""
+    out = [
+        f"{kind} limit violated by {value:.3g} (relative) on the dense resampling"
+        for kind, value in checks.relative_violations.items()
+        if value > VIOLATION_TOLERANCE
+    ]
+    sim = checks.simulation
+    if sim is not None:
+        drift = max(sim.max_deviation, sim.final_position_error)
+        if not drift <= DEVIATION_TOLERANCE * motion_size:
+            out.append(
+                f"the simulated motion drifts {drift:.3g} from the planned one "
+                f"(motion size {motion_size:.3g})"
+            )
+    return out
 
 
 def dense_times(trajectory: Trajectory, points_per_step: int) -> FloatArray:

@@ -523,3 +523,40 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def forward_event_times(c1: float, c2: float, rtol: float = 1e-12) -> tuple[list[float], float]:
+    """Times on the forward (maximum-acceleration) curve where the binding joint changes, and
+    the time of the switch to the backward curve.
+
+    Time-domain DOP853 integration from rest with p_ddot = u_max; one scipy event on the
+    difference of the two joints' upper bounds of p_ddot (its sign says which joint binds),
+    one on reaching the switch point found by ``phase_plane_min_time``.
+    """
+    from scipy.integrate import solve_ivp
+
+    _, ps = phase_plane_min_time(c1, c2, rtol)
+
+    def upper(p: float, x: float) -> tuple[float, float]:
+        a, b = path_coefficients(np.array([p]))
+        his = []
+        for j, cj in enumerate((c1, c2)):
+            aj, bj = float(a[j, 0]), float(b[j, 0])
+            his.append(cj / abs(aj) - bj / aj * x)
+        return his[0], his[1]
+
+    def rhs(_t: float, y: list[float]) -> list[float]:
+        return [y[1], min(upper(y[0], y[1] ** 2))]
+
+    def change(_t: float, y: list[float]) -> float:
+        h1, h2 = upper(y[0], y[1] ** 2)
+        return h1 - h2
+
+    def hit(_t: float, y: list[float]) -> float:
+        return y[0] - ps
+
+    hit.terminal = True  # type: ignore[attr-defined]
+    sol = solve_ivp(
+        rhs, (0.0, 10.0), [0.0, 0.0], method="DOP853", rtol=rtol, atol=1e-14, events=[change, hit]
+    )
+    return [float(t) for t in sol.t_events[0]], float(sol.t_events[1][0])

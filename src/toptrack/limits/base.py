@@ -82,7 +82,6 @@ class ProjectedLimits:
         self.path = path
         self.limits = list(limits)
         names: list[str] = []
-        kinds: list[str] = []
         los: list[FloatArray] = []
         his: list[FloatArray] = []
         keep: list[NDArray[np.bool_]] = []
@@ -91,12 +90,10 @@ class ProjectedLimits:
             mask = np.isfinite(lo) | np.isfinite(hi)
             keep.append(mask)
             names += [nm for nm, k in zip(limit.row_names(system), mask, strict=True) if k]
-            kinds += [limit.kind] * int(mask.sum())
             los.append(lo[mask])
             his.append(hi[mask])
         self._keep = keep
         self.names: list[str] = names
-        self.kinds: list[str] = kinds
         self.lo = np.concatenate(los) if los else np.zeros(0)
         self.hi = np.concatenate(his) if his else np.zeros(0)
 

@@ -50,11 +50,6 @@ class Path(ABC):
         return np.zeros((qq.shape[0], 0))
 
     @property
-    def breakpoints(self) -> FloatArray:
-        """Interior parameters where ``q″`` may jump (knots); empty for smooth paths."""
-        return np.zeros(0)
-
-    @property
     def q_start(self) -> FloatArray:
         return np.asarray(self.evaluate(np.array([self.s_start]))[0][0], dtype=float)
 

@@ -223,13 +223,22 @@ class ImplicitPath(Path):
         ends = EndPoint.coerce(end, "end")
         raw0 = self._raw(starts, "start")
         raw1 = self._raw(ends, "end")
-        size = float(np.linalg.norm(raw1 - raw0))
+        self._scale = float(np.max(np.abs(np.concatenate([raw0, raw1, raw1 - raw0]))))
+        # ends given by their progress value first (inverse kinematics), then the size of the
+        # motion, then ends given as configurations (projected within a tolerance of it)
+        ik0 = self._resolve(starts, raw0, "start", 0.0)[0] if starts.q is None else raw0
+        ik1 = self._resolve(ends, raw1, "end", 0.0)[0] if ends.q is None else raw1
+        size = float(np.linalg.norm(ik1 - ik0))
         if size == 0.0:
-            raise PathError("end", "coincides with the start", raw1.tolist())
-        self._scale = max(size, float(np.max(np.abs(np.concatenate([raw0, raw1])))))
+            raise PathError("end", "coincides with the start", ik1.tolist())
+        self._scale = max(size, float(np.max(np.abs(np.concatenate([ik0, ik1])))))
         tol = endpoint_tolerance * size
-        q0, self.start_offset = self._resolve(starts, raw0, "start", tol)
-        q1, self.end_offset = self._resolve(ends, raw1, "end", tol)
+        q0, self.start_offset = (
+            (ik0, 0.0) if starts.q is None else self._resolve(starts, raw0, "start", tol)
+        )
+        q1, self.end_offset = (
+            (ik1, 0.0) if ends.q is None else self._resolve(ends, raw1, "end", tol)
+        )
         # an end given by its progress value keeps that value exactly
         sig0 = (
             float(starts.progress)
@@ -296,9 +305,11 @@ class ImplicitPath(Path):
                     break
                 step *= 0.5
             x, r = trial, rt
-            if float(np.linalg.norm(step * dx)) <= 8 * _EPS * self._scale and step == 1.0:
+            scale = max(self._scale, float(np.max(np.abs(x))))
+            if float(np.linalg.norm(step * dx)) <= 8 * _EPS * scale and step == 1.0:
                 return x, True
-        return x, bool(float(np.linalg.norm(dx)) <= 1e3 * _EPS * self._scale)
+        scale = max(self._scale, float(np.max(np.abs(x))))
+        return x, bool(float(np.linalg.norm(dx)) <= 1e3 * _EPS * scale)
 
     def _resolve(
         self, point: EndPoint, raw: FloatArray, field: str, tol: float
@@ -310,6 +321,15 @@ class ImplicitPath(Path):
             q, ok = self._newton(raw, target)
             dist = float(np.linalg.norm(q - raw))
             if not ok or dist > tol:
+                sv = np.linalg.svd(eq.jacobian(raw), compute_uv=False)
+                if not sv[-1] > 1e-8 * sv[0]:
+                    raise PathError(
+                        f"{field}.q",
+                        "the constraint Jacobian is singular here (the path's tangent is not "
+                        "defined)",
+                        raw.tolist(),
+                        q=raw,
+                    )
                 worst = float(np.max(np.abs(eq.values(raw)[:-1]))) if self.n > 1 else 0.0
                 where = (
                     "no nearby path point"

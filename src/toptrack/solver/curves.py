@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from ..integrate.rk import IntegrationFailure, Step, make_stepper
 from ..limits.base import Coefficients, ProjectedLimits
 
@@ -125,12 +126,22 @@ def row_noise(co: Coefficients, sd: FloatArray, sdd: FloatArray) -> FloatArray:
 
 
 class PhaseRhs:
-    """``d/dt (s, ṡ) = (ṡ, s̈)`` with the active row held at its bound."""
+    """``d/dt (σ, ṡ) = (ṡ, s̈)`` with the active row held at its bound.
 
-    def __init__(self, limits: ProjectedLimits, active: Active):
+    The state is *relative* to the curve's starting point: ``s = origin + σ``, so that the
+    error control and event tests see the motion's own scale, not the offset of ``s``.
+    """
+
+    def __init__(self, limits: ProjectedLimits, active: Active, origin: float):
         self.limits = limits
         self.active = active
+        self.origin = origin
         self.n_evals = 0
+
+    def coefficients(self, sigma: FloatArray) -> Coefficients:
+        """Row coefficients at ``s = origin + σ``; NaN where the path cannot be evaluated
+        (e.g. a Runge–Kutta stage beyond its end), which makes the stepper shrink."""
+        return safe_evaluate(self.limits, self.origin + sigma)
 
     def acceleration(self, co: Coefficients, sd: FloatArray) -> FloatArray:
         k = self.active.row
@@ -140,8 +151,26 @@ class PhaseRhs:
 
     def __call__(self, t: Any, y: FloatArray) -> FloatArray:
         self.n_evals += y.shape[1]
-        co = self.limits.evaluate(y[0])
+        co = self.coefficients(y[0])
         return np.vstack([y[1], self.acceleration(co, y[1])])
+
+
+def safe_evaluate(limits: ProjectedLimits, s: FloatArray) -> Coefficients:
+    """``limits.evaluate(s)``, with NaN rows where the path cannot be evaluated."""
+    ss = np.atleast_1d(np.asarray(s, dtype=float))
+    try:
+        return limits.evaluate(ss)
+    except (InputError, np.linalg.LinAlgError, FloatingPointError):
+        if ss.size == 1:
+            nan = np.full((1, limits.m), np.nan)
+            return Coefficients(nan, nan, nan, nan, nan, nan)
+        parts = [safe_evaluate(limits, ss[i : i + 1]) for i in range(ss.size)]
+        return Coefficients(
+            *(
+                np.concatenate([getattr(p, f) for p in parts])
+                for f in ("a", "b", "c", "d", "lo", "hi")
+            )
+        )
 
 
 @dataclass
@@ -166,20 +195,26 @@ class CurveEvent:
 
 @dataclass
 class Curve:
-    """An integrated extremal curve."""
+    """An integrated extremal curve.
+
+    Its steps hold states ``(σ, ṡ)`` relative to ``origin`` (``s = origin + σ``); ``end_y``
+    and the events are in absolute ``s``.
+    """
 
     mode: int
     direction: int
     """Time direction of integration: +1 forward (from the start), -1 backward (from the end)."""
+    origin: float
     pieces: list[Piece]
     events: list[CurveEvent]
     end: str
-    """Why it ended: ``met``, ``mvc``, ``stall``, ``path_end``, ``failed``."""
+    """Why it ended: ``met``, ``mvc``, ``stall``, ``path_end``, ``failed``, ``infeasible``."""
     end_t: float
     end_y: FloatArray
     end_detail: str = ""
     end_row: Active | None = None
     n_steps: int = 0
+    _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
 
     def steps(self) -> list[Step]:
         return [st for p in self.pieces for st in p.steps]
@@ -189,27 +224,41 @@ class Curve:
         return sum(p.rhs.n_evals for p in self.pieces)
 
     def s_range(self) -> tuple[float, float]:
-        ss = [st.y0[0] for st in self.steps()] + [float(self.end_y[0])]
+        ss = [self.origin + st.y0[0] for st in self.steps()] + [float(self.end_y[0])]
         return float(min(ss)), float(max(ss))
+
+    def _lookup(self) -> tuple[list[Step], FloatArray]:
+        if self._index is None:
+            steps = self.steps()
+            starts = np.array([st.y0[0] for st in steps] + [steps[-1].y1[0]] if steps else [])
+            self._index = (steps, starts)
+        return self._index
 
     def velocity_at(self, s: ArrayLike) -> FloatArray:
         """``ṡ`` of the curve as a function of ``s`` (``nan`` where the curve does not reach).
 
         Inverts ``s(t)`` on each step's continuous extension by safeguarded Newton iterations
-        (``ds/dt = ṡ``).
+        (``ds/dt = ṡ``).  ``s`` is monotone along a curve, so the step is found by bisection.
         """
-        ss = np.atleast_1d(np.asarray(s, dtype=float))
-        out = np.full(ss.shape, np.nan)
-        steps = self.steps()
+        sigma = np.atleast_1d(np.asarray(s, dtype=float)) - self.origin
+        out = np.full(sigma.shape, np.nan)
+        steps, bounds = self._lookup()
         if not steps:
             return out
-        lo = np.array([min(st.y0[0], st.y1[0]) for st in steps])
-        hi = np.array([max(st.y0[0], st.y1[0]) for st in steps])
-        for i, st in enumerate(steps):
-            mask = (ss >= lo[i]) & (ss <= hi[i]) & np.isnan(out)
-            if not np.any(mask):
-                continue
-            out[mask] = _invert(st, ss[mask])[1]
+        increasing = bounds[-1] >= bounds[0]
+        keys = bounds if increasing else bounds[::-1]
+        # the curve's ends are located events: accept queries within round-off of them
+        slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+        sigma = np.where((sigma < keys[0]) & (sigma >= keys[0] - slack), keys[0], sigma)
+        sigma = np.where((sigma > keys[-1]) & (sigma <= keys[-1] + slack), keys[-1], sigma)
+        idx = np.searchsorted(keys, sigma, side="right") - 1
+        inside = (sigma >= keys[0]) & (sigma <= keys[-1])
+        idx = np.clip(idx, 0, len(steps) - 1)
+        if not increasing:
+            idx = len(steps) - 1 - idx
+        for i in np.unique(idx[inside]):
+            mask = inside & (idx == i)
+            out[mask] = _invert(steps[int(i)], sigma[mask])[1]
         return out
 
 
@@ -282,8 +331,8 @@ class _Events:
 
     def values(self, y: FloatArray) -> FloatArray:
         """Event functions at states ``y`` (``(2, N)``) → ``(E, N)``; an event is ``≤ 0``."""
-        s, sd = y[0], y[1]
-        co = self.limits.evaluate(s)
+        s, sd = self.rhs.origin + y[0], y[1]
+        co = self.rhs.coefficients(y[0])
         sdd = self.rhs.acceleration(co, sd)
         out = np.empty((len(self.specs), len(s)))
         nr = len(self.rows)
@@ -306,41 +355,51 @@ class _Events:
 
 
 def _first_event(step: Step, events: _Events) -> tuple[float, int] | None:
-    """Earliest event within ``step`` (in the direction of integration), as ``(t, index)``."""
+    """Earliest event within ``step`` (in the direction of integration), as ``(t, index)``.
+
+    The event functions are scanned at the step's Chebyshev nodes; each bracket where one
+    becomes ``≤ 0`` is refined by Brent's method on the continuous extension.  NaN values
+    (states where the path cannot be evaluated) carry no information.
+    """
     from scipy.optimize import brentq
 
     ts = step.theta_nodes()
-    ys = step(ts)
-    g = events.values(ys)
-    best: tuple[float, int] | None = None
+    g = events.values(step(ts))
     h = step.t1 - step.t0
+    best: tuple[float, int] | None = None
     for e, spec in enumerate(events.specs):
-        bad = np.nonzero(~(g[e] > 0))[0]
+        bad = np.nonzero(g[e] <= 0)[0]
         if spec.kind in ("stall", "meet"):
             bad = bad[bad > 0]
-        if bad.size == 0:
-            continue
-        j = int(bad[0])
-        if j == 0:
-            theta = 0.0
-        else:
 
-            def fn(th: float, e: int = e) -> float:
-                value = float(events.values(step(step.t0 + th * h).reshape(2, 1))[e, 0])
-                return value if not math.isnan(value) else -1.0
+        def fn(th: float, e: int = e) -> float:
+            value = float(events.values(step(step.t0 + th * h).reshape(2, 1))[e, 0])
+            return value if not math.isnan(value) else math.inf
 
-            a_th = float((ts[j - 1] - step.t0) / h)
-            b_th = float((ts[j] - step.t0) / h)
-            fa, fb = fn(a_th), fn(b_th)
-            if not fa > 0:
-                theta = a_th
-            elif fb > 0:  # the node value was noise: the interpolant sees no crossing
-                continue
+        for j in bad:
+            if j == 0:
+                theta = 0.0
             else:
-                theta = float(brentq(fn, a_th, b_th, xtol=4 * _EPS, rtol=4 * _EPS))
-        t_e = step.t0 + theta * h
-        if best is None or theta < (best[0] - step.t0) / h:
-            best = (t_e, e)
+                a_th = float((ts[j - 1] - step.t0) / h)
+                b_th = float((ts[j] - step.t0) / h)
+                fa, fb = fn(a_th), fn(b_th)
+                if math.isinf(fa) and fb <= 0:
+                    # undefined at the bracket's start (the other curve does not reach there):
+                    # move the start to where it becomes defined
+                    lo, hi = a_th, b_th
+                    for _ in range(80):
+                        mid = 0.5 * (lo + hi)
+                        lo, hi = (mid, hi) if math.isinf(fn(mid)) else (lo, mid)
+                    a_th, fa = hi, fn(hi)
+                if not fa > 0:
+                    theta = a_th
+                elif not fb <= 0:  # the node value was noise: no crossing in this bracket
+                    continue
+                else:
+                    theta = float(brentq(fn, a_th, b_th, xtol=4 * _EPS, rtol=4 * _EPS))
+            if best is None or theta < (best[0] - step.t0) / h:
+                best = (step.t0 + theta * h, e)
+            break
     return best
 
 
@@ -348,7 +407,7 @@ def initial_active(
     limits: ProjectedLimits, s: float, sd: float, mode: int
 ) -> tuple[Active | None, str]:
     """The active row of a curve starting at ``(s, ṡ)``, or ``None`` with a reason."""
-    co = limits.evaluate(np.array([s]))
+    co = safe_evaluate(limits, np.array([s]))
     bd = acceleration_bounds(co, np.array([sd]))
     names = limits.names
     if bd.static_violation[0] > 0:
@@ -382,72 +441,61 @@ def integrate_curve(
     rtol: float,
     atol: ArrayLike,
     meet: Curve | None = None,
+    first_step: float | None = None,
     max_pieces: int = 10_000,
     max_steps: int = 200_000,
     on_step: Callable[[Step], None] | None = None,
 ) -> Curve:
     """Integrate an extremal curve from ``(t0, y0 = (s, ṡ))`` until a terminal event."""
-    y = np.asarray(y0, dtype=float).copy()
+    start = np.asarray(y0, dtype=float)
+    origin = float(start[0])
+    y = np.array([0.0, float(start[1])])
     t = float(t0)
     pieces: list[Piece] = []
     events: list[CurveEvent] = []
-    active, reason = initial_active(limits, float(y[0]), float(y[1]), mode)
-    if active is None:
-        return Curve(mode, direction, pieces, events, "infeasible", t, y, reason)
-    first_step: float | None = None
-    zero_pieces = 0
+    active, reason = initial_active(limits, origin, float(y[1]), mode)
+
+    def finish(
+        end: str, t_end: float, y_end: FloatArray, detail: str = "", row: Active | None = None
+    ) -> Curve:
+        absolute = np.array([origin + float(y_end[0]), float(y_end[1])])
+        return Curve(
+            mode,
+            direction,
+            origin,
+            pieces,
+            events,
+            end,
+            t_end,
+            absolute,
+            detail,
+            row,
+            n_steps=total_steps,
+        )
+
     total_steps = 0
+    if active is None:
+        return finish("infeasible", t, y, reason)
+    zero_pieces = 0
     while True:
-        rhs = PhaseRhs(limits, active)
+        rhs = PhaseRhs(limits, active, origin)
         piece = Piece(active, rhs)
         pieces.append(piece)
         if len(pieces) > max_pieces:
-            return Curve(
-                mode,
-                direction,
-                pieces,
-                events,
-                "failed",
-                t,
-                y,
-                "too many changes of the active limit (chattering)",
-                n_steps=total_steps,
-            )
+            return finish("failed", t, y, "too many changes of the active limit (chattering)")
         ev = _Events(limits, rhs, direction, s_limit, meet)
         try:
             stepper = make_stepper(method, rhs, t, y, direction, rtol, atol, first_step)
         except IntegrationFailure as exc:
-            return Curve(
-                mode, direction, pieces, events, "failed", t, y, str(exc), n_steps=total_steps
-            )
+            return finish("failed", t, y, str(exc))
         while True:
             try:
                 step = stepper.step()
             except IntegrationFailure as exc:
-                return Curve(
-                    mode,
-                    direction,
-                    pieces,
-                    events,
-                    "failed",
-                    exc.t,
-                    exc.y,
-                    f"integration failed: {exc}",
-                    n_steps=total_steps,
-                )
+                return finish("failed", exc.t, exc.y, f"integration failed: {exc}")
             total_steps += 1
             if total_steps > max_steps:
-                return Curve(
-                    mode,
-                    direction,
-                    pieces,
-                    events,
-                    "failed",
-                    step.t1,
-                    step.y1,
-                    "too many steps",
-                    n_steps=total_steps,
-                )
+                return finish("failed", step.t1, step.y1, "too many steps")
             hit = _first_event(step, ev)
             if hit is None:
                 piece.steps.append(step)
@@ -465,11 +513,16 @@ def integrate_curve(
                 zero_pieces += 1
             spec = ev.specs[index]
             if spec.kind == "row":
-                co = limits.evaluate(np.array([y_e[0]]))
+                co = rhs.coefficients(np.array([y_e[0]]))
                 a_k = float(co.a[0, spec.row])
                 if spec.side * np.sign(a_k) * mode > 0 and zero_pieces <= 2 * limits.m + 2:
                     new = Active(spec.row, spec.side)
-                    events.append(CurveEvent(t_e, float(y_e[0]), float(y_e[1]), active, new))
+                    if t_e == t0 and all(not p.steps for p in pieces):
+                        pieces.clear()  # a tie at the start: not a change of the active row
+                    else:
+                        events.append(
+                            CurveEvent(t_e, origin + float(y_e[0]), float(y_e[1]), active, new)
+                        )
                     active = new
                     t, y = t_e, y_e
                     first_step = stepper.last_step_size or None
@@ -479,17 +532,6 @@ def integrate_curve(
                     f"{'upper' if spec.side > 0 else 'lower'} bound with no admissible "
                     "acceleration left (maximum velocity curve)"
                 )
-                return Curve(
-                    mode,
-                    direction,
-                    pieces,
-                    events,
-                    "mvc",
-                    t_e,
-                    y_e,
-                    detail,
-                    Active(spec.row, spec.side),
-                    n_steps=total_steps,
-                )
+                return finish("mvc", t_e, y_e, detail, Active(spec.row, spec.side))
             end = {"stall": "stall", "path_end": "path_end", "meet": "met"}[spec.kind]
-            return Curve(mode, direction, pieces, events, end, t_e, y_e, n_steps=total_steps)
+            return finish(end, t_e, y_e)

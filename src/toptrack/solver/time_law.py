@@ -73,7 +73,7 @@ class TimeLaw:
             seg = self.segments[int(i)]
             local = np.clip(tt[mask] - seg.offset, seg.local_lo, seg.local_hi)
             y = seg.step(local).reshape(2, -1)
-            s[mask], sd[mask] = y[0], y[1]
-            co = seg.rhs.limits.evaluate(y[0])
+            s[mask], sd[mask] = seg.rhs.origin + y[0], y[1]
+            co = seg.rhs.coefficients(y[0])
             sdd[mask] = seg.rhs.acceleration(co, y[1])
         return s, sd, sdd

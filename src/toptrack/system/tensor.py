@@ -204,10 +204,21 @@ class TensorSystem(System):
         ``q̈^i = −Γ^i_jk q̇^j q̇^k + a^ij (Q_j − ∂Π/∂q^j)``."""
         qq = np.asarray(q, dtype=float)
         vv = np.asarray(v, dtype=float)
-        gamma = self.christoffel(qq)
+        n = self.n
+        first = np.asarray(self._christoffel1_fn(qq), dtype=float)  # Γ_{s,jk}
         rhs = np.asarray(force, dtype=float) - self.gravity(qq)
-        contra = np.linalg.solve(self.mass_matrix(qq), rhs[..., None])[..., 0]
-        return np.asarray(contra - np.einsum("...ijk,...j,...k->...i", gamma, vv, vv), dtype=float)
+        lead = np.broadcast_shapes(first.shape[:-3], rhs.shape[:-1])
+        stacked = np.concatenate(
+            [
+                np.broadcast_to(rhs, (*lead, n))[..., None],
+                np.broadcast_to(first, (*lead, n, n, n)).reshape(*lead, n, n * n),
+            ],
+            axis=-1,
+        )
+        solved = np.linalg.solve(self.mass_matrix(qq), stacked)  # a^is (·)_s, one factorization
+        gamma = solved[..., 1:].reshape(*lead, n, n, n)  # Γ^i_jk
+        out = solved[..., 0] - np.einsum("...ijk,...j,...k->...i", gamma, vv, vv)
+        return np.asarray(out, dtype=float)
 
     def _check_symmetric(self) -> None:
         n = self.n
