@@ -557,6 +557,15 @@ class ImplicitPath(Path):
         nodes = self._nodes_s
         k = np.clip(np.searchsorted(nodes, ss, side="right") - 1, 0, len(nodes) - 2)
         guess = _hermite5(ss, nodes, self._nodes_q, self._nodes_dq, self._nodes_ddq, k)
+        # beyond the ends (Runge–Kutta stages may go there): a Taylor step from the end node
+        for outside, end in ((ss < nodes[0], 0), (ss > nodes[-1], -1)):
+            if np.any(outside):
+                ds = (ss[outside] - nodes[end])[:, None]
+                guess[outside] = (
+                    self._nodes_q[end]
+                    + ds * self._nodes_dq[end]
+                    + 0.5 * ds * ds * self._nodes_ddq[end]
+                )
         q = self._project_at(ss, guess)
         dq, ddq = self._derivatives(q)
         return q, dq, ddq
