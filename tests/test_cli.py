@@ -15,6 +15,12 @@ from conftest import EXAMPLES
 from toptrack.cli import main
 
 CASE_B = os.path.join(EXAMPLES, "paper_case_b.yaml")
+# cannot start: holding the pendulum at q = 1 needs sin 1 = 0.84 > 0.8
+PENDULUM = """
+system: {coordinates: [q], mass_matrix: [["1"]], potential: "1 - cos(q)"}
+path: {constraints: [], start: {q: [1.0]}, end: {q: [1.2]}}
+limits: {torque: [0.8]}
+"""
 
 
 @pytest.fixture(scope="module")
@@ -63,11 +69,7 @@ def test_csv_and_plot_are_written(tmp_path, capsys, reference) -> None:  # type:
 
 def test_infeasible_problem_exits_1_with_the_reason(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     problem = tmp_path / "pendulum.yaml"
-    problem.write_text("""
-system: {coordinates: [q], mass_matrix: [["1"]], potential: "1 - cos(q)"}
-path: {constraints: [], start: {q: [1.0]}, end: {q: [1.2]}}
-limits: {torque: [0.8]}
-""")
+    problem.write_text(PENDULUM)
     assert main(["solve", str(problem), "--json"]) == 1
     report = json.loads(capsys.readouterr().out)
     assert report["status"] == "infeasible"
@@ -101,11 +103,7 @@ def test_solver_options_from_the_file_are_used(tmp_path, capsys) -> None:  # typ
 
 def test_nothing_is_written_for_a_problem_without_optimum(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     problem = tmp_path / "pendulum.yaml"
-    problem.write_text("""
-system: {coordinates: [q], mass_matrix: [["1"]], potential: "1 - cos(q)"}
-path: {constraints: [], start: {q: [1.0]}, end: {q: [1.2]}}
-limits: {torque: [0.8]}
-""")
+    problem.write_text(PENDULUM)
     out = tmp_path / "x.csv"
     assert main(["solve", str(problem), "--csv", str(out)]) == 1
     assert "--csv not written" in capsys.readouterr().err

@@ -19,30 +19,17 @@ def _tool(name: str) -> list[str]:
 
 
 @pytest.mark.slow
-def test_ruff_check() -> None:
+@pytest.mark.parametrize(
+    ("tool", "args"),
+    [
+        ("ruff", ["check", "src", "tests", "benchmarks"]),
+        ("ruff", ["format", "--check", "src", "tests", "benchmarks"]),
+        ("mypy", []),
+    ],
+    ids=["ruff-check", "ruff-format", "mypy"],
+)
+def test_tool_passes(tool: str, args: list[str]) -> None:
     res = subprocess.run(
-        [*_tool("ruff"), "check", "src", "tests", "benchmarks"],
-        cwd=ROOT,
-        check=False,
-        capture_output=True,
-        text=True,
+        [*_tool(tool), *args], cwd=ROOT, check=False, capture_output=True, text=True
     )
-    assert res.returncode == 0, res.stdout + res.stderr
-
-
-@pytest.mark.slow
-def test_ruff_format() -> None:
-    res = subprocess.run(
-        [*_tool("ruff"), "format", "--check", "src", "tests", "benchmarks"],
-        cwd=ROOT,
-        check=False,
-        capture_output=True,
-        text=True,
-    )
-    assert res.returncode == 0, res.stdout + res.stderr
-
-
-@pytest.mark.slow
-def test_mypy() -> None:
-    res = subprocess.run([*_tool("mypy")], cwd=ROOT, check=False, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr

@@ -190,6 +190,11 @@ class Stepper(ABC):
         self.first_step = first_step
         self.n_steps = 0
         self.n_rejected = 0
+        self._start()
+
+    @abstractmethod
+    def _start(self) -> None:
+        """Prepare the first step (called at the end of ``__init__``)."""
 
     @abstractmethod
     def step(self) -> Step:
@@ -233,18 +238,8 @@ class VernerStepper(Stepper):
 
     tableau = VERNER98
 
-    def __init__(
-        self,
-        fun: Rhs,
-        t0: float,
-        y0: ArrayLike,
-        direction: float,
-        rtol: float,
-        atol: ArrayLike,
-        first_step: float | None = None,
-        max_step: float = math.inf,
-    ):
-        super().__init__(fun, t0, y0, direction, rtol, atol, first_step, max_step)
+    def _start(self) -> None:
+        fun, first_step = self.fun, self.first_step
         self._f0 = fun(self.t, self.y[:, None])[:, 0]
         if not np.all(np.isfinite(self._f0)):
             raise IntegrationFailure("right-hand side not finite at the start", self.t, self.y)
@@ -322,20 +317,10 @@ class ScipyStep(Step):
 class DOP853Stepper(Stepper):
     """scipy's DOP853 (Hairer's 8(5,3) pair) behind toptrack's stepper interface."""
 
-    def __init__(
-        self,
-        fun: Rhs,
-        t0: float,
-        y0: ArrayLike,
-        direction: float,
-        rtol: float,
-        atol: ArrayLike,
-        first_step: float | None = None,
-        max_step: float = math.inf,
-    ):
+    def _start(self) -> None:
         from scipy.integrate import DOP853
 
-        super().__init__(fun, t0, y0, direction, rtol, atol, first_step, max_step)
+        fun = self.fun
 
         def scalar_fun(t: float, y: FloatArray) -> FloatArray:
             return fun(t, y[:, None])[:, 0]
@@ -347,7 +332,7 @@ class DOP853Stepper(Stepper):
             t_bound=self.direction * np.inf,
             rtol=max(self.rtol, 100 * np.finfo(float).eps),
             atol=self.atol,
-            first_step=first_step,
+            first_step=self.first_step,
             max_step=self.max_step,
         )
 
@@ -379,11 +364,10 @@ def make_stepper(
     max_step: float = math.inf,
 ) -> Stepper:
     """Build the stepper named ``method`` (``"verner98"`` or ``"dop853"``)."""
-    if method == "verner98":
-        return VernerStepper(fun, t0, y0, direction, rtol, atol, first_step, max_step)
-    if method == "dop853":
-        return DOP853Stepper(fun, t0, y0, direction, rtol, atol, first_step, max_step)
-    raise ValueError(f"method: unknown integrator {method!r} (use 'verner98' or 'dop853')")
+    steppers: dict[str, type[Stepper]] = {"verner98": VernerStepper, "dop853": DOP853Stepper}
+    if method not in steppers:
+        raise ValueError(f"method: unknown integrator {method!r} (use 'verner98' or 'dop853')")
+    return steppers[method](fun, t0, y0, direction, rtol, atol, first_step, max_step)
 
 
 METHODS = ("verner98", "dop853")
