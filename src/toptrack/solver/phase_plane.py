@@ -125,7 +125,7 @@ def solve_phase_plane(
     length = s_end - s_start
     speed = math.sqrt(max(abs(acc0), abs(acc1)) * length)
     atol = rtol * np.array([length, speed])
-    first = 1e-3 * length / speed  # a fraction of the motion's own time scale
+    first = 0.05 * length / speed  # a fraction of the motion's own time scale
 
     backward = integrate_curve(
         limits,
