@@ -1,15 +1,13 @@
 """Problems the seed paper's algorithm cannot solve get a clear status, location and reason.
 
 Expected locations come from closed forms: a pendulum ``I q̈ + mgl sin q = Q`` with
-``|Q| ≤ C`` (energy balance), and a point mass on a circle under box force limits, whose
-admissible acceleration interval is written out by hand below.
+``|Q| ≤ C`` (energy balance).
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 from scipy.optimize import brentq
 
@@ -53,27 +51,3 @@ def test_stall_in_the_middle_is_located() -> None:
     assert sol.location == pytest.approx(stall, rel=1e-9)
     assert "cannot get past" in sol.message
     assert sol.limit == "Q1"
-
-
-def test_curves_that_reach_the_maximum_velocity_curve_do_not_meet() -> None:
-    # unit point mass on a circle of radius 1, |Qx|, |Qy| <= 1, progress = polar angle
-    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
-    eq = SymbolicEquations(["x", "y"], ["x**2 + y**2 - 1"], "atan2(y, x)")
-    path = ImplicitPath(eq, [1.0, 0.0], [math.cos(3.0), math.sin(3.0)])
-    problem = toptrack.Problem(system, path, [ForceLimit([1.0, 1.0])])
-    sol = toptrack.solve(problem)
-    assert sol.status == "not_met"
-    assert "maximum velocity curve" in sol.message
-    s_hit, sd_hit = (float(v) for v in sol.forward_curve.end_y)
-    # at the hit the admissible interval of s̈ closes: with q = (cos s, sin s),
-    # Qx = −sin s·u − cos s·ṡ², Qy = cos s·u − sin s·ṡ²; each |·| ≤ 1 bounds u = s̈
-    lo, hi = -math.inf, math.inf
-    for coef, rest in (
-        (-math.sin(s_hit), -math.cos(s_hit) * sd_hit**2),
-        (math.cos(s_hit), -math.sin(s_hit) * sd_hit**2),
-    ):
-        a, b = sorted(((-1 - rest) / coef, (1 - rest) / coef))
-        lo, hi = max(lo, a), min(hi, b)
-    assert hi - lo == pytest.approx(0.0, abs=1e-9)
-    assert 0.0 < sol.location < 3.0
-    assert np.isfinite(sd_hit) and sd_hit > 0

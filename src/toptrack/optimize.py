@@ -63,6 +63,8 @@ def solve(
         limits,
         path.s_start,
         path.s_end,
+        sd_start=abs(float(problem.start_velocity)),
+        sd_end=abs(float(problem.end_velocity)),
         method=method,
         rtol=rtol,
         where=lambda s: f"{path.progress_name} = {float(path.progress(s)):.10g}",

@@ -74,10 +74,10 @@ class PaperCase:
 def _stretches(solution: Solution) -> list[tuple[float, float, str]]:
     tl = solution.result.time_law
     assert tl is not None
-    names = solution.problem.projected_limits().names
+    limits = solution.problem.projected_limits()
     out: list[tuple[float, float, str]] = []
     for seg in tl.segments:
-        label = seg.active.label(names)
+        label = seg.active.label(limits)
         if out and out[-1][2] == label:
             out[-1] = (out[-1][0], seg.t_end, label)
         else:

@@ -48,13 +48,24 @@ def plot_solution(solution: Solution, filename: str, *, title: str | None = None
     axes = fig.subplots(1 + n, 1)
     ax = axes[0]
     name = path.progress_name
-    for curve, label, style in (
-        (solution.backward_curve, "backward (minimum s̈)", "C1"),
-        (solution.forward_curve, "forward (maximum s̈)", "C0"),
-    ):
-        if curve is not None:
-            x, y = _curve_points(curve, path)
-            ax.plot(x, y, color=style, lw=1.0, ls="--", label=label)
+    drawn: set[int] = set()
+    for curve in solution.curves:
+        style = "C0" if curve.direction > 0 else "C1"
+        label = (
+            "forward curves (maximum s̈)" if curve.direction > 0 else "backward curves (minimum s̈)"
+        )
+        x, y = _curve_points(curve, path)
+        ax.plot(
+            x, y, color=style, lw=1.0, ls="--", label=None if curve.direction in drawn else label
+        )
+        drawn.add(curve.direction)
+    if solution.curves:
+        s_grid = np.linspace(path.s_start, path.s_end, 800)
+        from .solver.switch_points import boundary_profile
+
+        prof = boundary_profile(problem.projected_limits(), s_grid)
+        top = np.where(np.isfinite(prof.value), prof.value, np.nan)
+        ax.plot(path.progress(s_grid), top, color="0.5", lw=1.0, label="maximum velocity curve")
     if solution.trajectory is not None:
         t = np.linspace(0.0, solution.trajectory.duration, 600)
         s, sd, _ = solution.trajectory.time_law.evaluate(t)

@@ -27,6 +27,10 @@ class Problem:
     system: System
     path: Path
     limits: Sequence[Limit]
+    start_velocity: float = 0.0
+    """Path velocity of the progress variable at the start, ``dσ/dt`` (0: from rest)."""
+    end_velocity: float = 0.0
+    """Path velocity of the progress variable at the end (0: to rest)."""
     name: str = ""
     description: str = ""
     metadata: dict[str, object] = field(default_factory=dict)
@@ -51,6 +55,21 @@ class Problem:
                 raise InputError(f"limits[{k}]", "must be a toptrack Limit", type(limit).__name__)
             limit.row_names(self.system)  # validates sizes against the system
         self.limits = limits
+        for label in ("start_velocity", "end_velocity"):
+            value = getattr(self, label)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or not np.isfinite(value)
+            ):
+                raise InputError(label, "must be a finite number", value)
+            if value * self.path.direction < 0:
+                raise InputError(
+                    label,
+                    f"must have the sign of the motion ({self.path.progress_name}"
+                    f" {'increases' if self.path.direction > 0 else 'decreases'})",
+                    value,
+                )
         _check_metric_along(self.system, self.path)
 
     @property

@@ -10,7 +10,7 @@ import numpy as np
 
 from .errors import NotSolvedError
 from .problem import Problem
-from .solver.curves import MAX, Active, Curve
+from .solver.curves import Curve
 from .solver.phase_plane import PhasePlaneResult
 from .trajectory import Samples, Trajectory
 from .verify import Checks, dense_check, judge, simulate
@@ -77,52 +77,11 @@ class Solution:
 
     # -- events -----------------------------------------------------------------------
     def _events(self) -> list[Event]:
-        res = self.result
-        names = self.problem.projected_limits().names
         path = self.problem.path
-        out: list[Event] = []
-        assert res.forward is not None
-        for ev in res.forward.events:
-            out.append(
-                Event(
-                    ev.t,
-                    float(path.progress(ev.s)),
-                    "saturation",
-                    f"{ev.before.label(names)} → {ev.after.label(names)}",
-                )
-            )
-        last_fwd = res.forward.pieces[-1].active
-        first_bwd = self._backward_active_at_switch()
-        out.append(
-            Event(
-                res.t_forward,
-                float(path.progress(res.switch_s)),
-                "switch",
-                "maximum → minimum progress acceleration "
-                f"({last_fwd.label(names)} → {first_bwd.label(names)})",
-            )
-        )
-        assert self.duration is not None
-        for ev in res.backward_events:
-            # integrated backward in time: 'before' is later in time than 'after'
-            out.append(
-                Event(
-                    self.duration + ev.t,
-                    float(path.progress(ev.s)),
-                    "saturation",
-                    f"{ev.after.label(names)} → {ev.before.label(names)}",
-                )
-            )
-        out.sort(key=lambda e: e.t)
-        return out
-
-    def _backward_active_at_switch(self) -> Active:
-        tl = self.result.time_law
-        assert tl is not None
-        for seg in tl.segments:
-            if seg.mode != MAX:
-                return seg.active
-        return tl.segments[-1].active
+        return [
+            Event(t, float(path.progress(s)), kind, detail)
+            for t, s, kind, detail in self.result.events
+        ]
 
     # -- motion -----------------------------------------------------------------------
     def _require(self) -> Trajectory:
@@ -139,11 +98,19 @@ class Solution:
         return self._require().evaluate(t)
 
     @property
+    def curves(self) -> list[Curve]:
+        """Every extremal curve integrated (forward and backward, from the end states and the
+        switch points); the optimal profile is their lower envelope."""
+        return list(self.result.curves)
+
+    @property
     def forward_curve(self) -> Curve | None:
+        """The curve the optimal motion starts on."""
         return self.result.forward
 
     @property
     def backward_curve(self) -> Curve | None:
+        """The curve the optimal motion ends on."""
         return self.result.backward
 
     # -- verification -----------------------------------------------------------------
@@ -189,21 +156,24 @@ class Solution:
         if self.status != "optimal":
             out["location"] = {"s": self.location, "limit": self.limit}
         else:
-            out["switch"] = {
-                "t_forward": res.t_forward,
-                "t_backward": res.t_backward,
-                "s": float(self.problem.path.progress(res.switch_s)),
-                "progress_velocity": res.switch_sd,
-            }
+            out["switch_points"] = [
+                {
+                    "s": float(self.problem.path.progress(p.s)),
+                    "progress_velocity": p.sd,
+                    "kind": p.kind,
+                }
+                for p in res.switch_points
+            ]
         if self.checks is not None:
             out.update(self.checks.to_dict())
         out["progress"] = self.problem.path.progress_name
         out["options"] = dict(self.options)
-        stats = {"solve_time": self.solve_time}
-        for label, curve in (("forward", res.forward), ("backward", res.backward)):
-            if curve is not None:
-                stats[f"{label}_steps"] = float(len(curve.steps()))
-                stats[f"{label}_rhs_evaluations"] = float(curve.n_evals)
+        stats = {
+            "solve_time": self.solve_time,
+            "curves": float(len(res.curves)),
+            "steps": float(sum(len(c.steps()) for c in res.curves)),
+            "rhs_evaluations": float(sum(c.n_evals for c in res.curves)),
+        }
         out["stats"] = stats
         result: dict[str, Any] = _jsonable(out)
         return result

@@ -44,7 +44,7 @@ class SimulationReport:
     final_position_error: float
     """``‖q_sim(t₁) − q¹‖``."""
     final_velocity_error: float
-    """``‖q̇_sim(t₁)‖`` (the motion must end at rest)."""
+    """``‖q̇_sim(t₁) − q̇(t₁)‖`` (at rest, or at the end velocity)."""
     rtol: float
 
     def to_dict(self) -> dict[str, float]:
@@ -169,7 +169,7 @@ def simulate(
     trajectory: Trajectory,
     rtol: float = 1e-12,
 ) -> SimulationReport:
-    """Integrate ``q̈ = FD(q, q̇, Q(t))`` with the computed ``Q(t)`` from rest at the start."""
+    """Integrate ``q̈ = FD(q, q̇, Q(t))`` with the computed ``Q(t)`` from the initial state."""
     from scipy.integrate import solve_ivp
 
     n = system.n
@@ -177,7 +177,9 @@ def simulate(
     q1 = path.q_end
     scale_q = max(float(np.linalg.norm(q1 - q0)), 1e-300)
     duration = trajectory.duration
-    scale_v = scale_q / duration
+    ends = trajectory.evaluate(np.array([0.0, duration]))
+    qd_start, qd_end = ends.qd[0], ends.qd[1]
+    scale_v = max(scale_q / duration, float(np.max(np.abs(ends.qd))))
     atol = np.concatenate([np.full(n, rtol * scale_q), np.full(n, rtol * scale_v)])
 
     def rhs(t: float, y: FloatArray) -> FloatArray:
@@ -185,7 +187,7 @@ def simulate(
         acc = system.forward_dynamics(y[:n], y[n:], motion.force[0])
         return np.concatenate([y[n:], acc])
 
-    state = np.concatenate([q0, np.zeros(n)])
+    state = np.concatenate([q0, qd_start])
     max_resid = 0.0
     max_dev = 0.0
     for seg in trajectory.time_law.segments:
@@ -214,6 +216,6 @@ def simulate(
         max_path_residual=max_resid,
         max_deviation=max_dev,
         final_position_error=float(np.linalg.norm(state[:n] - q1)),
-        final_velocity_error=float(np.linalg.norm(state[n:])),
+        final_velocity_error=float(np.linalg.norm(state[n:] - qd_end)),
         rtol=rtol,
     )

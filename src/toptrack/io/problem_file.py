@@ -34,6 +34,7 @@ from ..problem import Problem
 __all__ = ["SCHEMA", "load", "loads", "problem_from_dict"]
 
 # field -> (required, nested schema or None)
+_END: dict[str, Any] = {"q": (False, None), "progress": (False, None), "guess": (False, None)}
 SCHEMA: dict[str, Any] = {
     "name": (False, None),
     "description": (False, None),
@@ -49,14 +50,15 @@ SCHEMA: dict[str, Any] = {
     "path": (
         True,
         {
-            "constraints": (True, None),
+            "constraints": (False, None),
             "progress": (False, None),
-            "start": (
-                True,
-                {"q": (False, None), "progress": (False, None), "guess": (False, None)},
-            ),
-            "end": (True, {"q": (False, None), "progress": (False, None), "guess": (False, None)}),
+            "start": (False, _END),
+            "end": (False, _END),
             "endpoint_tolerance": (False, None),
+            "waypoints": (False, None),
+            "knots": (False, None),
+            "start_velocity": (False, None),
+            "end_velocity": (False, None),
         },
     ),
     "limits": (
@@ -64,6 +66,14 @@ SCHEMA: dict[str, Any] = {
         {
             "force": (False, None),
             "torque": (False, None),
+            "velocity": (False, None),
+            "acceleration": (False, None),
+            "viscous_friction": (False, None),
+            "coulomb_friction": (False, None),
+            "linear": (
+                False,
+                {"matrix": (True, None), "lower": (True, None), "upper": (True, None)},
+            ),
         },
     ),
     "solver": (
@@ -117,8 +127,6 @@ def _numbers(
 
 def problem_from_dict(data: Any, *, source: str = "") -> Problem:
     """Build a :class:`Problem` from a parsed problem file (a dict)."""
-    from ..limits.force import ForceLimit
-    from ..path.implicit import EndPoint, ImplicitPath, SymbolicEquations
     from ..system.tensor import TensorSystem
 
     _check(data, SCHEMA, "")
@@ -135,6 +143,67 @@ def problem_from_dict(data: Any, *, source: str = "") -> Problem:
     params = system.parameters
 
     pathd = data["path"]
+    path = _path(pathd, system, params)
+    limits = _limits(data["limits"], params)
+    solver = data.get("solver") or {}
+    metadata: dict[str, object] = {"source": source}
+    if solver.get("rtol") is not None:
+        metadata["rtol"] = evaluate_number(solver["rtol"], "solver.rtol", params)
+    if solver.get("method") is not None:
+        metadata["method"] = solver["method"]
+    name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source else "")
+    if not isinstance(name, str):
+        raise SchemaError("name", "must be a string", name)
+    desc = data.get("description") or ""
+    if not isinstance(desc, str):
+        raise SchemaError("description", "must be a string", desc)
+    velocities = {
+        key: evaluate_number(pathd[key], f"path.{key}", params)
+        for key in ("start_velocity", "end_velocity")
+        if pathd.get(key) is not None
+    }
+    try:
+        return Problem(
+            system, path, limits, name=name, description=desc, metadata=metadata, **velocities
+        )
+    except InputError as exc:
+        if exc.field.startswith(("system", "path", "limits")):
+            raise
+        if exc.field in ("start_velocity", "end_velocity"):
+            raise exc.with_prefix("path.") from None
+        raise exc.with_prefix("system.") from None
+
+
+def _path(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) -> Any:
+    from ..path.explicit import SplinePath
+    from ..path.implicit import EndPoint, ImplicitPath, SymbolicEquations
+
+    implicit = [
+        k
+        for k in ("constraints", "progress", "start", "end", "endpoint_tolerance")
+        if pathd.get(k) is not None
+    ]
+    if pathd.get("waypoints") is not None:
+        if implicit:
+            raise SchemaError(
+                f"path.{implicit[0]}",
+                "cannot be combined with waypoints "
+                "(a path is either implicit or a spline through waypoints)",
+                pathd[implicit[0]],
+            )
+        rows = _list(pathd, "waypoints", "path.waypoints")
+        waypoints = [_numbers(row, f"path.waypoints[{i}]", params) for i, row in enumerate(rows)]
+        knots = (
+            None if pathd.get("knots") is None else _numbers(pathd["knots"], "path.knots", params)
+        )
+        return SplinePath(waypoints, knots, system.coordinates, field="path.waypoints")
+    if pathd.get("knots") is not None:
+        raise SchemaError("path.knots", "is only used with waypoints", pathd["knots"])
+    for key in ("constraints", "start", "end"):
+        if pathd.get(key) is None:
+            raise SchemaError(
+                f"path.{key}", "missing required field (or give waypoints)", None, show_value=False
+            )
     constraints = _list(pathd, "constraints", "path.constraints")
 
     def endpoint(key: str) -> EndPoint:
@@ -166,40 +235,59 @@ def problem_from_dict(data: Any, *, source: str = "") -> Problem:
         equations = SymbolicEquations(
             system.coordinates, constraints, pathd.get("progress"), params
         )
-        path = ImplicitPath(equations, start, end, endpoint_tolerance=tol)
+        return ImplicitPath(equations, start, end, endpoint_tolerance=tol)
     except InputError as exc:
         raise exc.with_prefix("path.") from None
 
-    limd = data["limits"]
-    limits = []
+
+def _limits(limd: Mapping[str, Any], params: Mapping[str, float]) -> list[Any]:
+    from ..limits.force import ForceLimit, LinearForceLimit
+    from ..limits.kinematic import AccelerationLimit, VelocityLimit
+
+    def vector(key: str) -> list[float] | None:
+        if limd.get(key) is None:
+            return None
+        return _numbers(limd[key], f"limits.{key}", params, allow_infinite=True)
+
     if limd.get("force") is not None and limd.get("torque") is not None:
         raise SchemaError(
             "limits.torque", "is a synonym of limits.force: give only one", limd["torque"]
         )
-    for key in ("force", "torque"):
-        if limd.get(key) is not None:
-            values = _numbers(limd[key], f"limits.{key}", params, allow_infinite=True)
-            limits.append(ForceLimit(values, field=f"limits.{key}"))
+    key = "torque" if limd.get("torque") is not None else "force"
+    limits: list[Any] = []
+    viscous, coulomb = vector("viscous_friction"), vector("coulomb_friction")
+    bounds = vector(key)
+    if bounds is not None:
+        limits.append(ForceLimit(bounds, viscous=viscous, coulomb=coulomb, field=f"limits.{key}"))
+    elif viscous is not None or coulomb is not None:
+        which = "viscous_friction" if viscous is not None else "coulomb_friction"
+        raise SchemaError(
+            f"limits.{which}",
+            "acts on the actuator forces: give force: or torque: limits too",
+            limd[which],
+        )
+    if (velocity := vector("velocity")) is not None:
+        limits.append(VelocityLimit(velocity))
+    if (acceleration := vector("acceleration")) is not None:
+        limits.append(AccelerationLimit(acceleration))
+    if limd.get("linear") is not None:
+        lin = limd["linear"]
+        rows = _list(lin, "matrix", "limits.linear.matrix")
+        matrix = [_numbers(r, f"limits.linear.matrix[{i}]", params) for i, r in enumerate(rows)]
+        limits.append(
+            LinearForceLimit(
+                matrix,
+                _numbers(lin["lower"], "limits.linear.lower", params, allow_infinite=True),
+                _numbers(lin["upper"], "limits.linear.upper", params, allow_infinite=True),
+            )
+        )
     if not limits:
-        raise SchemaError("limits", "needs at least one limit (force: [...])", dict(limd))
-    solver = data.get("solver") or {}
-    metadata: dict[str, object] = {"source": source}
-    if solver.get("rtol") is not None:
-        metadata["rtol"] = evaluate_number(solver["rtol"], "solver.rtol", params)
-    if solver.get("method") is not None:
-        metadata["method"] = solver["method"]
-    name = data.get("name") or (os.path.splitext(os.path.basename(source))[0] if source else "")
-    if not isinstance(name, str):
-        raise SchemaError("name", "must be a string", name)
-    desc = data.get("description") or ""
-    if not isinstance(desc, str):
-        raise SchemaError("description", "must be a string", desc)
-    try:
-        return Problem(system, path, limits, name=name, description=desc, metadata=metadata)
-    except InputError as exc:
-        if exc.field.startswith(("system", "path", "limits")):
-            raise
-        raise exc.with_prefix("system.") from None
+        raise SchemaError(
+            "limits",
+            "needs at least one limit (force:, torque:, velocity:, acceleration:, linear:)",
+            dict(limd),
+        )
+    return limits
 
 
 def _strict_loader() -> Any:

@@ -50,6 +50,12 @@ class Path(ABC):
         return np.zeros((qq.shape[0], 0))
 
     @property
+    def breakpoints(self) -> FloatArray:
+        """Interior parameters where the path is less smooth (knots): the solver never lets an
+        integration step straddle one.  Empty for smooth paths."""
+        return np.zeros(0)
+
+    @property
     def q_start(self) -> FloatArray:
         return np.asarray(self.evaluate(np.array([self.s_start]))[0][0], dtype=float)
 

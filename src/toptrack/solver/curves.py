@@ -1,23 +1,25 @@
 """Extremal curves of the phase plane ``(s, ṡ)``.
 
-A curve is integrated in time (as the seed paper does: ``ds/dt = ṡ``, ``dṡ/dt = s̈``) with the
-path acceleration ``s̈`` at the largest (``mode = MAX``) or smallest (``mode = MIN``) value the
-projected limits admit at each state.  That extremum is attained with one row at a bound —
-the *active* row, found by comparing the ``2m`` boundary candidates (no LP solver, seed §4).
-While the active row is fixed the right-hand side is smooth, so it is integrated with a fixed
-active row and every change of the active row is located as an *event* (a root of the
-violated row's slack on the step's continuous extension): the order of the Runge–Kutta
-scheme is not lost at the kinks.
+A curve is integrated in time (as the seed paper does: ``ds/dt = ṡ``, ``dṡ/dt = s̈``), forward
+from a state or backward (negative time) into it, with the path acceleration ``s̈`` at the
+largest (``MAX``) or smallest (``MIN``) value the second-order rows admit — one row at a bound,
+the *active* row, found by comparing the ``2m`` boundary candidates.  Where the curve reaches
+the velocity-limit curve it *follows* it (the active row is then a first-order row, and
+``s̈ = −e′ṡ²/e`` keeps ``e ṡ`` at its bound) for as long as that acceleration is admissible.
 
-Events also end a curve: the admissible interval of ``s̈`` becomes empty (the curve reaches
-the maximum velocity curve, MVC), ``ṡ`` falls to zero (stall), the end of the path, or — for
-the forward curve — the meeting with a previously integrated backward curve.
+While the active row is fixed the right-hand side is smooth.  Every change of the active row is
+located as an *event* — a root of the violated row's slack on the step's continuous
+extension — so the order of the Runge–Kutta scheme is not lost at the kinks.  Events also end
+a curve: the admissible interval of ``s̈`` becomes empty (the maximum velocity curve, MVC), the
+velocity-limit curve can no longer be followed, ``ṡ`` falls to zero (stall), the end of the
+path, or the crossing of another curve (``meet``).  Integration steps never straddle a
+breakpoint of the path (a knot).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InputError
 from ..integrate.rk import IntegrationFailure, Step, make_stepper
 from ..limits.base import Coefficients, ProjectedLimits
+from .rows import acceleration_bounds, row_noise
 
 __all__ = [
     "MAX",
@@ -34,9 +37,11 @@ __all__ = [
     "Active",
     "Curve",
     "CurveEvent",
+    "CurveSet",
     "Piece",
-    "acceleration_bounds",
+    "initial_active",
     "integrate_curve",
+    "safe_evaluate",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -48,87 +53,42 @@ _NOISE = 64.0 * _EPS
 
 @dataclass(frozen=True)
 class Active:
-    """The row at its bound: ``side = +1`` upper bound ``hi``, ``-1`` lower bound ``lo``."""
+    """The row at its bound: ``side = +1`` upper bound ``hi``, ``-1`` lower bound ``lo``;
+    ``order = 2`` a second-order row (s̈ from it), ``1`` a first-order (velocity) row whose
+    bound is followed."""
 
     row: int
     side: int
+    order: int = 2
 
-    def label(self, names: list[str]) -> str:
-        return f"{names[self.row]} {'upper' if self.side > 0 else 'lower'}"
-
-
-@dataclass
-class Bounds:
-    """Admissible ``s̈`` interval at states, with the rows that bound it."""
-
-    upper: FloatArray
-    upper_row: NDArray[np.int64]
-    upper_side: NDArray[np.int64]
-    lower: FloatArray
-    lower_row: NDArray[np.int64]
-    lower_side: NDArray[np.int64]
-    static_violation: FloatArray
-    """Largest violation of rows with ``a = 0`` (independent of ``s̈``); 0 if none."""
-    static_row: NDArray[np.int64]
+    def label(self, limits: ProjectedLimits) -> str:
+        if self.order == 0:
+            return "singular point"
+        if self.order == 1:
+            return f"{limits.vnames[self.row]} limit"
+        return f"{limits.names[self.row]} {'upper' if self.side > 0 else 'lower'}"
 
 
-def acceleration_bounds(co: Coefficients, sd: ArrayLike) -> Bounds:
-    """The ``2m`` candidates ``s̈ = (B − b ṡ² − d ṡ − c)/a`` compared at each state."""
-    v = np.asarray(sd, dtype=float)[:, None]
-    rest = co.b * v * v + co.d * v + co.c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        from_hi = (co.hi - rest) / co.a
-        from_lo = (co.lo - rest) / co.a
-    pos = co.a > 0
-    neg = co.a < 0
-    up_hi = np.where(pos, from_hi, np.inf)
-    up_lo = np.where(neg, from_lo, np.inf)
-    lo_hi = np.where(neg, from_hi, -np.inf)
-    lo_lo = np.where(pos, from_lo, -np.inf)
-    up_hi = np.where(np.isnan(up_hi), np.inf, up_hi)
-    up_lo = np.where(np.isnan(up_lo), np.inf, up_lo)
-    lo_hi = np.where(np.isnan(lo_hi), -np.inf, lo_hi)
-    lo_lo = np.where(np.isnan(lo_lo), -np.inf, lo_lo)
-    ups = np.concatenate([up_hi, up_lo], axis=1)
-    los = np.concatenate([lo_hi, lo_lo], axis=1)
-    m = co.a.shape[1]
-    iu = np.argmin(ups, axis=1)
-    il = np.argmax(los, axis=1)
-    idx = np.arange(len(v))
-    zero = co.a == 0
-    viol = np.where(zero, np.maximum(rest - co.hi, co.lo - rest), -np.inf)
-    srow = np.argmax(viol, axis=1) if m else np.zeros(len(v), dtype=np.int64)
-    sval = np.maximum(viol[idx, srow], 0.0) if m else np.zeros(len(v))
-    return Bounds(
-        upper=ups[idx, iu],
-        upper_row=iu % m,
-        upper_side=np.where(iu < m, 1, -1),
-        lower=los[idx, il],
-        lower_row=il % m,
-        lower_side=np.where(il < m, 1, -1),
-        static_violation=sval,
-        static_row=srow,
-    )
-
-
-def row_noise(co: Coefficients, sd: FloatArray, sdd: FloatArray) -> FloatArray:
-    """Round-off scale of evaluating each row at ``(ṡ, s̈)``: ``64 ε Σ|terms|``."""
-    v = sd[:, None]
-    u = sdd[:, None]
-    bound = np.maximum(
-        np.where(np.isfinite(co.hi), np.abs(co.hi), 0.0),
-        np.where(np.isfinite(co.lo), np.abs(co.lo), 0.0),
-    )
-    out: FloatArray = _NOISE * (
-        np.abs(co.a * u) + np.abs(co.b * v * v) + np.abs(co.d * v) + np.abs(co.c) + bound
-    )
-    return out
+def safe_evaluate(limits: ProjectedLimits, s: FloatArray) -> Coefficients:
+    """``limits.evaluate(s)``, with NaN rows where the path cannot be evaluated (a Runge–Kutta
+    stage beyond the path's end), which makes the stepper shrink its step."""
+    ss = np.atleast_1d(np.asarray(s, dtype=float))
+    try:
+        return limits.evaluate(ss)
+    except (InputError, np.linalg.LinAlgError, FloatingPointError):
+        if ss.size == 1:
+            nan2 = np.full((1, limits.m), np.nan)
+            nan1 = np.full((1, limits.r), np.nan)
+            return Coefficients(nan2, nan2, nan2, nan2, nan2, nan2, nan1, nan1, nan1, nan1)
+        parts = [safe_evaluate(limits, ss[i : i + 1]) for i in range(ss.size)]
+        names = ("a", "b", "c", "d", "lo", "hi", "e", "elo", "ehi", "ed")
+        return Coefficients(*(np.concatenate([getattr(p, f) for p in parts]) for f in names))
 
 
 class PhaseRhs:
     """``d/dt (σ, ṡ) = (ṡ, s̈)`` with the active row held at its bound.
 
-    The state is *relative* to the curve's starting point: ``s = origin + σ``, so that the
+    The state is *relative* to the curve's starting point, ``s = origin + σ``, so that the
     error control and event tests see the motion's own scale, not the offset of ``s``.
     """
 
@@ -139,14 +99,15 @@ class PhaseRhs:
         self.n_evals = 0
 
     def coefficients(self, sigma: FloatArray) -> Coefficients:
-        """Row coefficients at ``s = origin + σ``; NaN where the path cannot be evaluated
-        (e.g. a Runge–Kutta stage beyond its end), which makes the stepper shrink."""
         return safe_evaluate(self.limits, self.origin + sigma)
 
     def acceleration(self, co: Coefficients, sd: FloatArray) -> FloatArray:
         k = self.active.row
+        if self.active.order == 1:
+            out: FloatArray = -co.ed[:, k] * sd * sd / co.e[:, k]
+            return out
         bound = co.hi[:, k] if self.active.side > 0 else co.lo[:, k]
-        out: FloatArray = (bound - co.b[:, k] * sd * sd - co.d[:, k] * sd - co.c[:, k]) / co.a[:, k]
+        out = (bound - co.b[:, k] * sd * sd - co.d[:, k] * sd - co.c[:, k]) / co.a[:, k]
         return out
 
     def __call__(self, t: Any, y: FloatArray) -> FloatArray:
@@ -155,22 +116,47 @@ class PhaseRhs:
         return np.vstack([y[1], self.acceleration(co, y[1])])
 
 
-def safe_evaluate(limits: ProjectedLimits, s: FloatArray) -> Coefficients:
-    """``limits.evaluate(s)``, with NaN rows where the path cannot be evaluated."""
-    ss = np.atleast_1d(np.asarray(s, dtype=float))
-    try:
-        return limits.evaluate(ss)
-    except (InputError, np.linalg.LinAlgError, FloatingPointError):
-        if ss.size == 1:
-            nan = np.full((1, limits.m), np.nan)
-            return Coefficients(nan, nan, nan, nan, nan, nan)
-        parts = [safe_evaluate(limits, ss[i : i + 1]) for i in range(ss.size)]
-        return Coefficients(
-            *(
-                np.concatenate([getattr(p, f) for p in parts])
-                for f in ("a", "b", "c", "d", "lo", "hi")
-            )
-        )
+class ConstantRhs(PhaseRhs):
+    """A constant path acceleration (the bridge through a singular point)."""
+
+    def __init__(self, limits: ProjectedLimits, origin: float, sdd: float, label: Active):
+        super().__init__(limits, label, origin)
+        self.sdd = sdd
+
+    def acceleration(self, co: Coefficients, sd: FloatArray) -> FloatArray:
+        return np.full(np.shape(sd), self.sdd)
+
+
+class ConstantStep(Step):
+    """Uniform path acceleration: ``σ = ṡ₀ t + ½ u t²``, ``ṡ = ṡ₀ + u t`` (exact)."""
+
+    def __init__(self, t0: float, t1: float, sd0: float, sdd: float):
+        self.t0, self.t1, self.sd0, self.sdd = t0, t1, sd0, sdd
+        self.y0 = np.array([0.0, sd0])
+        self.y1 = self._at(t1)
+
+    def _at(self, t: Any) -> FloatArray:
+        tau = np.asarray(t, dtype=float) - self.t0
+        return np.array([self.sd0 * tau + 0.5 * self.sdd * tau * tau, self.sd0 + self.sdd * tau])
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        return self._at(t)
+
+    def truncate(self, t: float) -> ConstantStep:
+        return ConstantStep(self.t0, t, self.sd0, self.sdd)
+
+
+def bridge_curve(
+    limits: ProjectedLimits, s_a: float, sd_a: float, s_b: float, sd_b: float, label: str
+) -> Curve:
+    """The constant-acceleration arc from ``(s_a, ṡ_a)`` to ``(s_b, ṡ_b)`` (forward time)."""
+    sdd = (sd_b * sd_b - sd_a * sd_a) / (2 * (s_b - s_a))
+    duration = 2 * (s_b - s_a) / (sd_a + sd_b)
+    tag = Active(-1, 0, 0)
+    rhs = ConstantRhs(limits, s_a, sdd, tag)
+    step = ConstantStep(0.0, duration, sd_a, sdd)
+    piece = Piece(tag, rhs, [step])
+    return Curve(MAX, 1, s_a, [piece], [], "bridge", duration, np.array([s_b, sd_b]), label=label)
 
 
 @dataclass
@@ -184,7 +170,7 @@ class Piece:
 
 @dataclass(frozen=True)
 class CurveEvent:
-    """A change of the active row along a curve (in integration order)."""
+    """A change of the active row along a curve (in integration order; ``s`` absolute)."""
 
     t: float
     s: float
@@ -203,17 +189,19 @@ class Curve:
 
     mode: int
     direction: int
-    """Time direction of integration: +1 forward (from the start), -1 backward (from the end)."""
+    """Time direction of integration: +1 forward, -1 backward (negative times)."""
     origin: float
     pieces: list[Piece]
     events: list[CurveEvent]
     end: str
-    """Why it ended: ``met``, ``mvc``, ``stall``, ``path_end``, ``failed``, ``infeasible``."""
+    """Why it ended: ``met``, ``mvc``, ``vlc``, ``stall``, ``path_end``, ``failed``,
+    ``infeasible``."""
     end_t: float
     end_y: FloatArray
     end_detail: str = ""
     end_row: Active | None = None
     n_steps: int = 0
+    label: str = ""
     _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
 
     def steps(self) -> list[Step]:
@@ -223,28 +211,35 @@ class Curve:
     def n_evals(self) -> int:
         return sum(p.rhs.n_evals for p in self.pieces)
 
+    @property
+    def start_y(self) -> FloatArray:
+        steps = self.steps()
+        if not steps:
+            return self.end_y.copy()
+        return np.array([self.origin + float(steps[0].y0[0]), float(steps[0].y0[1])])
+
     def s_range(self) -> tuple[float, float]:
-        ss = [self.origin + st.y0[0] for st in self.steps()] + [float(self.end_y[0])]
-        return float(min(ss)), float(max(ss))
+        a, b = float(self.start_y[0]), float(self.end_y[0])
+        return min(a, b), max(a, b)
 
     def _lookup(self) -> tuple[list[Step], FloatArray]:
         if self._index is None:
             steps = self.steps()
-            starts = np.array([st.y0[0] for st in steps] + [steps[-1].y1[0]] if steps else [])
+            starts = np.array([st.y0[0] for st in steps] + ([steps[-1].y1[0]] if steps else []))
             self._index = (steps, starts)
         return self._index
 
-    def velocity_at(self, s: ArrayLike) -> FloatArray:
-        """``ṡ`` of the curve as a function of ``s`` (``nan`` where the curve does not reach).
-
-        Inverts ``s(t)`` on each step's continuous extension by safeguarded Newton iterations
-        (``ds/dt = ṡ``).  ``s`` is monotone along a curve, so the step is found by bisection.
-        """
+    def locate(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+        """Times, velocities and step indices where the curve passes ``s`` (``nan``/-1 where
+        it does not reach).  Inverts ``s(t)`` on the step's continuous extension by
+        safeguarded Newton iterations (``ds/dt = ṡ``); ``s`` is monotone along a curve."""
         sigma = np.atleast_1d(np.asarray(s, dtype=float)) - self.origin
-        out = np.full(sigma.shape, np.nan)
+        t_out = np.full(sigma.shape, np.nan)
+        v_out = np.full(sigma.shape, np.nan)
+        i_out = np.full(sigma.shape, -1, dtype=np.int64)
         steps, bounds = self._lookup()
         if not steps:
-            return out
+            return t_out, v_out, i_out
         increasing = bounds[-1] >= bounds[0]
         keys = bounds if increasing else bounds[::-1]
         # the curve's ends are located events: accept queries within round-off of them
@@ -258,16 +253,39 @@ class Curve:
             idx = len(steps) - 1 - idx
         for i in np.unique(idx[inside]):
             mask = inside & (idx == i)
-            out[mask] = _invert(steps[int(i)], sigma[mask])[1]
+            t_out[mask], v_out[mask] = _invert(steps[int(i)], sigma[mask])
+            i_out[mask] = i
+        return t_out, v_out, i_out
+
+    def velocity_at(self, s: ArrayLike) -> FloatArray:
+        """``ṡ`` of the curve as a function of ``s`` (``nan`` where the curve does not reach)."""
+        return self.locate(s)[1]
+
+
+class CurveSet:
+    """The lower envelope of several curves, as a function of ``s`` (``nan`` where none)."""
+
+    def __init__(self, curves: Sequence[Curve]):
+        self.curves = list(curves)
+
+    def velocity_at(self, s: ArrayLike) -> FloatArray:
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        out = np.full(ss.shape, np.nan)
+        for curve in self.curves:
+            lo, hi = curve.s_range()
+            mask = (ss >= lo - 64 * _EPS * abs(lo)) & (ss <= hi + 64 * _EPS * abs(hi))
+            if np.any(mask):
+                v = curve.velocity_at(ss[mask])
+                out[mask] = np.fmin(out[mask], v)
         return out
 
 
 def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Times and velocities where ``s(t) = target`` within a step (``s`` monotone)."""
+    """Times and velocities where ``σ(t) = target`` within a step (``σ`` monotone)."""
     sa, sb = float(step.y0[0]), float(step.y1[0])
     if sa == sb:
         return np.full(targets.shape, step.t0), np.full(targets.shape, step.y0[1])
-    # bracket [t_low, t_high]: s(t_low) <= target <= s(t_high)
+    # bracket [t_low, t_high]: σ(t_low) <= target <= σ(t_high)
     t_low = np.full(targets.shape, step.t0 if sa < sb else step.t1)
     t_high = np.full(targets.shape, step.t1 if sa < sb else step.t0)
     t = step.t0 + (targets - sa) / (sb - sa) * (step.t1 - step.t0)
@@ -292,9 +310,10 @@ def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 @dataclass
 class _EventSpec:
-    kind: str  # "row", "stall", "path_end", "meet"
+    kind: str  # "row", "vrow", "stall", "path_end", "meet", "breakpoint"
     row: int = -1
     side: int = 0
+    value: float = math.nan
 
 
 class _Events:
@@ -306,28 +325,43 @@ class _Events:
         rhs: PhaseRhs,
         direction: int,
         s_limit: float,
-        meet: Curve | None,
+        meet: CurveSet | None,
+        breakpoint: float | None,
     ):
         self.limits = limits
         self.rhs = rhs
         self.direction = direction
         self.s_limit = s_limit
         self.meet = meet
+        active = rhs.active
         specs: list[_EventSpec] = []
         for k in range(limits.m):
-            if k == rhs.active.row:
+            if active.order == 2 and k == active.row:
                 continue
             if math.isfinite(limits.hi[k]):
                 specs.append(_EventSpec("row", k, 1))
             if math.isfinite(limits.lo[k]):
                 specs.append(_EventSpec("row", k, -1))
+        for j in range(limits.r):
+            if active.order == 1 and j == active.row:
+                continue
+            if math.isfinite(limits.ehi[j]):
+                specs.append(_EventSpec("vrow", j, 1))
+            if math.isfinite(limits.elo[j]):
+                specs.append(_EventSpec("vrow", j, -1))
         specs.append(_EventSpec("stall"))
         specs.append(_EventSpec("path_end"))
         if meet is not None:
             specs.append(_EventSpec("meet"))
+        if breakpoint is not None:
+            specs.append(_EventSpec("breakpoint", value=breakpoint))
         self.specs = specs
-        self.rows = np.array([sp.row for sp in specs if sp.kind == "row"], dtype=int)
-        self.sides = np.array([sp.side for sp in specs if sp.kind == "row"], dtype=int)
+        rows = [(sp.row, sp.side) for sp in specs if sp.kind == "row"]
+        vrows = [(sp.row, sp.side) for sp in specs if sp.kind == "vrow"]
+        self.rows = np.array([r for r, _ in rows], dtype=int)
+        self.sides = np.array([sd for _, sd in rows], dtype=int)
+        self.vrows = np.array([r for r, _ in vrows], dtype=int)
+        self.vsides = np.array([sd for _, sd in vrows], dtype=int)
 
     def values(self, y: FloatArray) -> FloatArray:
         """Event functions at states ``y`` (``(2, N)``) → ``(E, N)``; an event is ``≤ 0``."""
@@ -335,22 +369,36 @@ class _Events:
         co = self.rhs.coefficients(y[0])
         sdd = self.rhs.acceleration(co, sd)
         out = np.empty((len(self.specs), len(s)))
+        i = 0
         nr = len(self.rows)
         if nr:
             vals = co.values(sd, sdd)[:, self.rows]
             noise = row_noise(co, sd, sdd)[:, self.rows]
-            hi = co.hi[:, self.rows]
-            lo = co.lo[:, self.rows]
-            slack = np.where(self.sides > 0, hi - vals, vals - lo) + noise
+            slack = (
+                np.where(self.sides > 0, co.hi[:, self.rows] - vals, vals - co.lo[:, self.rows])
+                + noise
+            )
             out[:nr] = slack.T
-        out[nr] = sd
-        if self.direction > 0:
-            out[nr + 1] = self.s_limit - s
-        else:
-            out[nr + 1] = s - self.s_limit
-        if self.meet is not None:
-            other = self.meet.velocity_at(s)
-            out[nr + 2] = np.where(np.isnan(other), np.inf, other - sd)
+            i = nr
+        nv = len(self.vrows)
+        if nv:
+            ev = co.e[:, self.vrows] * sd[:, None]
+            bound = np.where(self.vsides > 0, co.ehi[:, self.vrows], co.elo[:, self.vrows])
+            slack = np.where(self.vsides > 0, bound - ev, ev - bound)
+            out[i : i + nv] = (slack + _NOISE * (np.abs(ev) + np.abs(bound))).T
+            i += nv
+        for spec in self.specs[i:]:
+            if spec.kind == "stall":
+                out[i] = sd
+            elif spec.kind == "path_end":
+                out[i] = (self.s_limit - s) if self.direction > 0 else (s - self.s_limit)
+            elif spec.kind == "meet":
+                assert self.meet is not None
+                other = self.meet.velocity_at(s)
+                out[i] = np.where(np.isnan(other), np.inf, other - sd)
+            else:  # breakpoint
+                out[i] = (spec.value - s) if self.direction > 0 else (s - spec.value)
+            i += 1
         return out
 
 
@@ -369,7 +417,10 @@ def _first_event(step: Step, events: _Events) -> tuple[float, int] | None:
     best: tuple[float, int] | None = None
     for e, spec in enumerate(events.specs):
         bad = np.nonzero(g[e] <= 0)[0]
-        if spec.kind in ("stall", "meet"):
+        # at the start of a step a function at or just below zero is an event only if it
+        # keeps falling: a limit the piece has just left sits there (round-off, or the drift
+        # of following the velocity limit) and moves away
+        if spec.kind in ("stall", "meet") or (bad.size and bad[0] == 0 and not g[e, 1] < g[e, 0]):
             bad = bad[bad > 0]
 
         def fn(th: float, e: int = e) -> float:
@@ -403,8 +454,44 @@ def _first_event(step: Step, events: _Events) -> tuple[float, int] | None:
     return best
 
 
+def _binding_velocity(co: Coefficients, sd: float) -> tuple[Active, float]:
+    """The first-order row with the lowest cap at the (single) point of ``co``, and the
+    ``s̈ = −e′ṡ²/e`` that keeps ``e ṡ`` constant along the path."""
+    e = co.e[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        caps = np.where(e > 0, co.ehi[0] / e, np.where(e < 0, co.elo[0] / e, np.inf))
+    caps = np.where(np.isnan(caps), np.inf, caps)
+    j = int(np.argmin(caps))
+    return Active(j, 1 if e[j] > 0 else -1, 1), float(-co.ed[0, j] * sd * sd / e[j])
+
+
+def _follow_velocity(
+    limits: ProjectedLimits, co: Coefficients, sd: float, direction: int
+) -> tuple[Active | None, str]:
+    """At a state on the velocity-limit curve: the first-order row to follow, if following
+    it is admissible for a curve integrated in ``direction``; else ``None`` and why."""
+    follow, sdd_v = _binding_velocity(co, sd)
+    j = follow.row
+    bd = acceleration_bounds(co, np.array([sd]))
+    up, lo = float(bd.upper[0]), float(bd.lower[0])
+    tol = _NOISE * max(abs(up), abs(lo), abs(sdd_v), 1e-300) * 16
+    if lo - tol <= sdd_v <= up + tol:
+        return follow, ""
+    if direction > 0 and sdd_v < lo:
+        return None, (
+            f"the {limits.vnames[j]} limit falls faster than the strongest "
+            "admissible deceleration can follow"
+        )
+    if direction < 0 and sdd_v > up:
+        return None, (
+            f"the {limits.vnames[j]} limit rises faster than the strongest "
+            "admissible acceleration can follow"
+        )
+    return None, "the velocity limit cannot be followed"
+
+
 def initial_active(
-    limits: ProjectedLimits, s: float, sd: float, mode: int
+    limits: ProjectedLimits, s: float, sd: float, mode: int, direction: int = 1
 ) -> tuple[Active | None, str]:
     """The active row of a curve starting at ``(s, ṡ)``, or ``None`` with a reason."""
     co = safe_evaluate(limits, np.array([s]))
@@ -414,12 +501,28 @@ def initial_active(
         k = int(bd.static_row[0])
         return None, f"{names[k]} is out of its bounds whatever the acceleration"
     up, lo = float(bd.upper[0]), float(bd.lower[0])
-    if up < lo:
+    if up < lo - _NOISE * max(abs(up), abs(lo)) * 16:
         ru, rl = int(bd.upper_row[0]), int(bd.lower_row[0])
         return None, (
             f"no admissible acceleration: {names[ru]} allows s̈ ≤ {up:.6g} but "
             f"{names[rl]} needs s̈ ≥ {lo:.6g}"
         )
+    cap = float(co.velocity_cap()[0])
+    if sd > 0 and sd >= cap * (1 - 16 * _NOISE):
+        sdd_v = _binding_velocity(co, sd)[1]
+        # the extremal acceleration would leave the velocity-limit curve upward: follow it
+        leaves = (
+            (up > sdd_v)
+            if (mode == MAX and direction > 0)
+            else (lo < sdd_v)
+            if (mode == MIN and direction < 0)
+            else False
+        )
+        if leaves:
+            follow, why = _follow_velocity(limits, co, sd, direction)
+            if follow is None:
+                return None, why
+            return follow, ""
     if mode == MAX:
         if not math.isfinite(up):
             return None, "the acceleration is unbounded (no finite limit constrains it)"
@@ -440,11 +543,12 @@ def integrate_curve(
     method: str,
     rtol: float,
     atol: ArrayLike,
-    meet: Curve | None = None,
+    meet: CurveSet | None = None,
     first_step: float | None = None,
+    breakpoints: ArrayLike = (),
+    label: str = "",
     max_pieces: int = 10_000,
     max_steps: int = 200_000,
-    on_step: Callable[[Step], None] | None = None,
 ) -> Curve:
     """Integrate an extremal curve from ``(t0, y0 = (s, ṡ))`` until a terminal event."""
     start = np.asarray(y0, dtype=float)
@@ -453,7 +557,8 @@ def integrate_curve(
     t = float(t0)
     pieces: list[Piece] = []
     events: list[CurveEvent] = []
-    active, reason = initial_active(limits, origin, float(y[1]), mode)
+    total_steps = 0
+    bps = np.sort(np.asarray(breakpoints, dtype=float))
 
     def finish(
         end: str, t_end: float, y_end: FloatArray, detail: str = "", row: Active | None = None
@@ -471,9 +576,14 @@ def integrate_curve(
             detail,
             row,
             n_steps=total_steps,
+            label=label,
         )
 
-    total_steps = 0
+    def next_breakpoint(s_now: float) -> float | None:
+        ahead = bps[bps > s_now] if direction > 0 else bps[bps < s_now][::-1]
+        return float(ahead[0]) if ahead.size else None
+
+    active, reason = initial_active(limits, origin, float(y[1]), mode, direction)
     if active is None:
         return finish("infeasible", t, y, reason)
     zero_pieces = 0
@@ -483,7 +593,7 @@ def integrate_curve(
         pieces.append(piece)
         if len(pieces) > max_pieces:
             return finish("failed", t, y, "too many changes of the active limit (chattering)")
-        ev = _Events(limits, rhs, direction, s_limit, meet)
+        ev = _Events(limits, rhs, direction, s_limit, meet, next_breakpoint(origin + y[0]))
         try:
             stepper = make_stepper(method, rhs, t, y, direction, rtol, atol, first_step)
         except IntegrationFailure as exc:
@@ -499,8 +609,6 @@ def integrate_curve(
             hit = _first_event(step, ev)
             if hit is None:
                 piece.steps.append(step)
-                if on_step is not None:
-                    on_step(step)
                 continue
             t_e, index = hit
             if t_e != step.t0:
@@ -512,26 +620,81 @@ def integrate_curve(
                 y_e = step.y0.copy()
                 zero_pieces += 1
             spec = ev.specs[index]
-            if spec.kind == "row":
-                co = rhs.coefficients(np.array([y_e[0]]))
-                a_k = float(co.a[0, spec.row])
-                if spec.side * np.sign(a_k) * mode > 0 and zero_pieces <= 2 * limits.m + 2:
-                    new = Active(spec.row, spec.side)
-                    if t_e == t0 and all(not p.steps for p in pieces):
-                        pieces.clear()  # a tie at the start: not a change of the active row
-                    else:
-                        events.append(
-                            CurveEvent(t_e, origin + float(y_e[0]), float(y_e[1]), active, new)
-                        )
-                    active = new
-                    t, y = t_e, y_e
-                    first_step = stepper.last_step_size or None
-                    break
-                detail = (
-                    f"{limits.names[spec.row]} reaches its "
-                    f"{'upper' if spec.side > 0 else 'lower'} bound with no admissible "
-                    "acceleration left (maximum velocity curve)"
-                )
-                return finish("mvc", t_e, y_e, detail, Active(spec.row, spec.side))
-            end = {"stall": "stall", "path_end": "path_end", "meet": "met"}[spec.kind]
-            return finish(end, t_e, y_e)
+            first_step = stepper.last_step_size or None
+            if spec.kind == "breakpoint":
+                y_e[0] = spec.value - origin  # land exactly on the knot
+                t, y = t_e, y_e
+                break
+            new, end, detail = _classify(limits, rhs, spec, y_e, mode, direction)
+            if new is None and end == "" and spec.kind in ("stall", "path_end", "meet"):
+                end = {"stall": "stall", "path_end": "path_end", "meet": "met"}[spec.kind]
+            if new is not None and zero_pieces <= 2 * (limits.m + limits.r) + 2:
+                if t_e == t0 and all(not p.steps for p in pieces):
+                    pieces.clear()  # a tie at the start: not a change of the active row
+                else:
+                    events.append(
+                        CurveEvent(t_e, origin + float(y_e[0]), float(y_e[1]), active, new)
+                    )
+                active = new
+                t, y = t_e, y_e
+                break
+            if new is not None:
+                end, detail = "failed", "the active limit keeps changing at one point"
+            return finish(
+                end,
+                t_e,
+                y_e,
+                detail,
+                Active(spec.row, spec.side, 1 if spec.kind == "vrow" else 2)
+                if spec.kind in ("row", "vrow")
+                else None,
+            )
+
+
+def _classify(
+    limits: ProjectedLimits,
+    rhs: PhaseRhs,
+    spec: _EventSpec,
+    y_e: FloatArray,
+    mode: int,
+    direction: int,
+) -> tuple[Active | None, str, str]:
+    """What a row event means: the next active row, or the reason the curve ends."""
+    if spec.kind not in ("row", "vrow"):
+        return None, "", ""
+    co = rhs.coefficients(np.array([y_e[0]]))
+    sd = float(y_e[1])
+    if spec.kind == "vrow":
+        if rhs.active.order == 1:  # another velocity limit becomes the lower one
+            return Active(spec.row, spec.side, 1), "", ""
+        follow, why = _follow_velocity(limits, co, sd, direction)
+        if follow is not None:
+            return follow, "", ""
+        return None, "vlc", why
+    a_k = float(co.a[0, spec.row])
+    upper_type = spec.side * np.sign(a_k) > 0  # the row bounds s̈ from above
+    name = limits.names[spec.row]
+    side = "upper" if spec.side > 0 else "lower"
+    if rhs.active.order == 1:  # leaving the velocity-limit curve
+        if direction > 0 and upper_type:
+            return Active(spec.row, spec.side), "", ""
+        if direction < 0 and not upper_type and a_k != 0:
+            return Active(spec.row, spec.side), "", ""
+        return (
+            None,
+            "vlc",
+            (
+                f"following the {limits.vnames[rhs.active.row]} limit would "
+                f"break the {side} bound of {name}"
+            ),
+        )
+    if a_k != 0 and upper_type == (mode == MAX):
+        return Active(spec.row, spec.side), "", ""
+    return (
+        None,
+        "mvc",
+        (
+            f"{name} reaches its {side} bound with no admissible acceleration "
+            "left (maximum velocity curve)"
+        ),
+    )

@@ -1,21 +1,29 @@
-"""The seed paper's algorithm (§4) on projected limits.
+"""The phase-plane algorithm: the seed paper's method, completed.
 
-1. Integrate *backward* in time from the final rest state ``(s_end, 0)`` at minimum path
-   acceleration (negative times ``−t''``);
-2. integrate *forward* from the initial rest state ``(s_start, 0)`` at maximum path
-   acceleration until it meets the backward curve, eq. (20): ``s(t′) = s(−t″)``,
-   ``ṡ(t′) = ṡ(−t″)``;
-3. the minimum time is ``t₁ = t′ + t″`` and the optimal motion follows the forward curve on
-   ``[0, t′]`` and the backward curve on ``[t′, t₁]``.
+The seed paper (§4) integrates forward from the initial state at maximum and backward from the
+final state at minimum path acceleration and switches where the two curves meet.  In general
+the forward curve may first reach the maximum velocity curve (MVC) or the velocity-limit curve;
+then the optimum touches the boundary of the admissible region at *switch points*
+(:mod:`.switch_points`), and leaves each of them backward at minimum and forward at maximum
+acceleration.  By Miele's argument (eqs. 17–19, ``ω = 1/ṡ² > 0``) the optimum is the *upper
+boundary of the admissible region*: every extremal curve started at the initial or final
+state or at a point of the MVC bounds it from above (comparison principle), and their lower
+envelope is itself admissible.  So toptrack integrates
 
-By Miele's argument (eqs. 17–19: the fundamental function ``ω = 1/ṡ² > 0``) the optimum is the
-upper boundary of the admissible region, which is exactly this pair of curves when they meet.
-If they do not meet (a curve reaches the maximum velocity curve first) the paper's algorithm
-does not apply: the result says where and why.
+* the backward curve from the final state and from every candidate switch point,
+* the forward curve from the initial state and from every candidate switch point (each
+  stopping where it crosses a backward curve: beyond, the backward curve is lower),
+
+and assembles the optimal profile as the lower envelope of all of them.  A forward curve and a
+backward curve cross at most once (``d(F² − B²)/ds = 2(s̈_max − s̈_min) ≥ 0``), which makes
+the assembly exact: each crossing is refined by Brent's method.  A part of the path no curve
+covers means a switch point was missed: the sampling is refined there, and if that fails the
+result says so (``status: failed``) rather than returning a wrong motion.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -26,17 +34,34 @@ from ..limits.base import ProjectedLimits
 from .curves import (
     MAX,
     MIN,
+    Active,
     Curve,
-    CurveEvent,
-    _invert,
-    acceleration_bounds,
+    CurveSet,
+    bridge_curve,
     initial_active,
     integrate_curve,
-    safe_evaluate,
 )
+from .rows import acceleration_bounds
+from .switch_points import SwitchPoint, boundary_profile, find_switch_points
 from .time_law import Segment, TimeLaw
 
-__all__ = ["PhasePlaneResult", "solve_phase_plane"]
+__all__ = ["Arc", "PhasePlaneResult", "solve_phase_plane"]
+
+_EPS = float(np.finfo(float).eps)
+
+
+@dataclass(frozen=True)
+class Arc:
+    """A stretch ``[s_lo, s_hi]`` of the optimal profile that follows one curve."""
+
+    curve: Curve
+    s_lo: float
+    s_hi: float
+    t_lo: float
+    """Local time of the curve at ``s_lo``."""
+    t_hi: float
+    offset: float
+    """Global time = local time + offset."""
 
 
 @dataclass
@@ -44,32 +69,50 @@ class PhasePlaneResult:
     """Outcome of the phase-plane algorithm."""
 
     status: str
-    """``optimal``, ``infeasible``, ``not_met`` (curves do not meet), ``failed``."""
+    """``optimal``, ``infeasible``, ``failed``."""
     message: str
-    forward: Curve | None = None
-    backward: Curve | None = None
+    curves: list[Curve] = field(default_factory=list)
+    arcs: list[Arc] = field(default_factory=list)
     time_law: TimeLaw | None = None
-    t_forward: float = math.nan
-    """``t′``: time on the forward curve up to the switch (s)."""
-    t_backward: float = math.nan
-    """``t″``: time on the backward curve from the switch (s)."""
-    switch_s: float = math.nan
-    switch_sd: float = math.nan
+    switch_points: list[SwitchPoint] = field(default_factory=list)
     location: float | None = None
     """Path parameter where an infeasibility or failure was found."""
     limit: str | None = None
     """Name of the binding limit row, when one is to blame."""
-    backward_events: list[CurveEvent] = field(default_factory=list)
+    events: list[tuple[float, float, str, str]] = field(default_factory=list)
+    """``(t, s, kind, detail)`` along the optimal motion."""
+
+    @property
+    def t_forward(self) -> float:
+        """Time of the first switch (the seed paper's ``t′``)."""
+        switches = [ev[0] for ev in self.events if ev[2] == "switch"]
+        return switches[0] if switches else math.nan
+
+    @property
+    def t_backward(self) -> float:
+        """Time from the first switch to the end (the seed paper's ``t″``)."""
+        if self.time_law is None:
+            return math.nan
+        return self.time_law.duration - self.t_forward
+
+    @property
+    def switch_s(self) -> float:
+        switches = [ev[1] for ev in self.events if ev[2] == "switch"]
+        return switches[0] if switches else math.nan
+
+    @property
+    def forward(self) -> Curve | None:
+        return self.arcs[0].curve if self.arcs else None
+
+    @property
+    def backward(self) -> Curve | None:
+        return self.arcs[-1].curve if self.arcs else None
 
 
 def _rest_check(limits: ProjectedLimits, s: float, mode: int) -> tuple[float, str, str | None]:
-    """The extreme path acceleration at rest at ``s`` (``mode``), or why there is none.
-
-    Returns ``(acceleration, reason, limit)``; ``reason`` is empty when the system can move
-    in the wanted direction (acceleration > 0 for MAX, < 0 for MIN).
-    """
-    active, why = initial_active(limits, s, 0.0, mode)
-    co = safe_evaluate(limits, np.array([s]))
+    """The extreme path acceleration at rest at ``s`` (``mode``), or why there is none."""
+    active, why = initial_active(limits, s, 0.0, mode, mode)
+    co = limits.evaluate(np.array([s]))
     if active is None:
         bd = acceleration_bounds(co, np.array([0.0]))
         if bd.static_violation[0] > 0:
@@ -98,168 +141,413 @@ def _rest_check(limits: ProjectedLimits, s: float, mode: int) -> tuple[float, st
     )
 
 
+def _boundary_name(limits: ProjectedLimits, s: float) -> str:
+    prof = boundary_profile(limits, np.array([s]))
+    if prof.vlc[0] <= prof.mvc_acc[0] and prof.vrow[0] >= 0:
+        return f"the {limits.vnames[int(prof.vrow[0])]} limit"
+    j, k = (int(x) for x in prof.pair[0])
+    if j < 0:
+        return "no limit"
+    return limits.names[j] if j == k else f"{limits.names[j]} and {limits.names[k]}"
+
+
 def solve_phase_plane(
     limits: ProjectedLimits,
     s_start: float,
     s_end: float,
     *,
+    sd_start: float = 0.0,
+    sd_end: float = 0.0,
     method: str = "verner98",
     rtol: float = 1e-10,
     where: Callable[[float], str] | None = None,
 ) -> PhasePlaneResult:
-    """Minimum-time rest-to-rest motion along the path by the seed paper's algorithm.
+    """Minimum-time motion along the path from ``(s_start, ṡ_start)`` to ``(s_end, ṡ_end)``.
 
     ``where(s)`` formats a path parameter for messages (default ``"s = …"``).
     """
     at = where or (lambda s: f"s = {s:.10g}")
     if limits.m == 0:
-        return PhasePlaneResult("infeasible", "no finite limit: the minimum time is zero")
-    acc0, why0, lim0 = _rest_check(limits, s_start, MAX)
-    if why0:
-        prefix = "at the start: " if math.isnan(acc0) else "cannot start: "
-        return PhasePlaneResult("infeasible", prefix + why0, location=s_start, limit=lim0)
-    acc1, why1, lim1 = _rest_check(limits, s_end, MIN)
-    if why1:
-        prefix = "at the end: " if math.isnan(acc1) else "cannot come to rest at the end: "
-        return PhasePlaneResult("infeasible", prefix + why1, location=s_end, limit=lim1)
-    length = s_end - s_start
-    speed = math.sqrt(max(abs(acc0), abs(acc1)) * length)
-    atol = rtol * np.array([length, speed])
-    first = 0.05 * length / speed  # a fraction of the motion's own time scale
-
-    backward = integrate_curve(
-        limits,
-        0.0,
-        [s_end, 0.0],
-        MIN,
-        -1,
-        s_start,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        first_step=first,
-    )
-    s_b = float(backward.end_y[0])
-    if backward.end in ("failed", "infeasible"):
-        return PhasePlaneResult(
-            "failed",
-            f"backward integration: {backward.end_detail}",
-            backward=backward,
-            location=s_b,
-        )
-    if backward.end == "stall":
-        # every state from which the end can still be reached at rest lies below the backward
-        # curve, which falls to ṡ = 0 here: from before it, the end is always overshot
-        row = backward.pieces[-1].active if backward.pieces else None
-        name = limits.names[row.row] if row else None
         return PhasePlaneResult(
             "infeasible",
-            f"cannot come to rest at the end: from before {at(s_b)}, even at maximum "
-            f"deceleration the end is overshot (limited by {name})",
-            backward=backward,
-            location=s_b,
+            "no limit bounds the path acceleration: the "
+            "minimum time would need infinite accelerations",
+        )
+    length = s_end - s_start
+    ends = boundary_profile(limits, np.array([s_start, s_end]))
+    accs = []
+    for label, s, sd, mode in (("start", s_start, sd_start, MAX), ("end", s_end, sd_end, MIN)):
+        cap = float(ends.value[0 if label == "start" else 1])
+        if sd > cap * (1 + 1e3 * max(rtol, _EPS)):
+            name = _boundary_name(limits, s)
+            return PhasePlaneResult(
+                "infeasible",
+                f"{label}_velocity {sd:.10g} exceeds the largest admissible path velocity at "
+                f"the {label}, {cap:.10g} (limited by {name})",
+                location=s,
+                limit=name,
+            )
+        if sd == 0.0:
+            acc, why, lim = _rest_check(limits, s, mode)
+            if why:
+                prefix = (
+                    f"at the {label}: "
+                    if math.isnan(acc)
+                    else (
+                        "cannot start: " if label == "start" else "cannot come to rest at the end: "
+                    )
+                )
+                return PhasePlaneResult("infeasible", prefix + why, location=s, limit=lim)
+            accs.append(abs(acc))
+    # scales for the error control: the path length and a characteristic path velocity
+    speed = max([sd_start, sd_end] + [math.sqrt(a * length) for a in accs] + [0.0])
+    if not speed > 0:
+        finite = ends.value[np.isfinite(ends.value)]
+        speed = float(np.max(finite)) if finite.size else 1.0
+    atol = rtol * np.array([length, speed])
+    first = 0.05 * length / speed
+
+    # the MVC reaching zero makes the path impassable
+    grid = np.linspace(s_start, s_end, 1001)
+    prof = boundary_profile(limits, grid)
+    zero = np.nonzero(~(prof.value > 0))[0]
+    if zero.size:
+        k = int(zero[0])
+        s_z = float(grid[k])
+        if k > 0:  # the first point where it vanishes, by bisection
+            lo, hi = float(grid[k - 1]), s_z
+            for _ in range(100):
+                mid = 0.5 * (lo + hi)
+                if mid in (lo, hi):
+                    break
+                if boundary_profile(limits, np.array([mid])).value[0] > 0:
+                    lo = mid
+                else:
+                    hi = mid
+            s_z = hi
+        name = _boundary_name(limits, s_z)
+        return PhasePlaneResult(
+            "infeasible",
+            f"the maximum velocity curve reaches zero at {at(s_z)}: no admissible "
+            f"motion passes there (limited by {name})",
+            location=s_z,
             limit=name,
         )
-    forward = integrate_curve(
-        limits,
-        0.0,
-        [s_start, 0.0],
-        MAX,
-        1,
-        s_end,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        meet=backward,
-        first_step=first,
-    )
-    result = PhasePlaneResult("failed", "", forward=forward, backward=backward)
-    s_f = float(forward.end_y[0])
-    result.location = s_f
-    if forward.end == "met":
-        gap = abs(float(backward.velocity_at(np.array([s_f]))[0]) - float(forward.end_y[1]))
-        if gap <= 1e-6 * max(abs(float(forward.end_y[1])), speed * 1e-6):
-            return _assemble(result)
-        result.status = "not_met"
-        result.message = (
-            f"the forward curve passes above the start of the backward curve at "
-            f"{at(s_f)} (the backward curve ended by '{backward.end}')"
+
+    def curve(y0: list[float], mode: int, label: str, meet: CurveSet | None = None) -> Curve:
+        direction = 1 if mode == MAX else -1
+        limit = s_end if direction > 0 else s_start
+        return integrate_curve(
+            limits,
+            0.0,
+            y0,
+            mode,
+            direction,
+            limit,
+            meet=meet,
+            label=label,
+            method=method,
+            rtol=rtol,
+            atol=atol,
+            first_step=first,
+            breakpoints=limits.breakpoints,
         )
-        return result
-    if forward.end == "stall":
-        row = forward.pieces[-1].active if forward.pieces else None
-        name = limits.names[row.row] if row else None
-        result.status = "infeasible"
-        result.message = (
-            f"cannot get past {at(s_f)}: even at maximum acceleration the path "
-            f"velocity falls to zero (limited by {name})"
+
+    delta = 1e-6 * length  # half-width of the bridge through a singular point
+
+    def start_states(p: SwitchPoint) -> tuple[list[float], list[float]]:
+        """Where the backward and forward curves of a switch point start."""
+        if p.kind != "singular":
+            return [p.s, p.sd], [p.s, p.sd]
+        x, xp = p.sd * p.sd, 2 * p.sdd
+        return (
+            [p.s - delta, math.sqrt(max(x - xp * delta, 0.0))],
+            [p.s + delta, math.sqrt(max(x + xp * delta, 0.0))],
         )
-        result.limit = name
-        return result
-    if forward.end == "mvc":
-        reach = (
-            f"the backward curve stops at the maximum velocity curve at {at(s_b)}"
-            if backward.end == "mvc"
-            else f"the backward curve reaches back to {at(backward.s_range()[0])}"
-        )
-        result.status = "not_met"
-        result.message = (
-            f"the forward curve reaches the maximum velocity curve at {at(s_f)} "
-            f"(t = {forward.end_t:.6g} s; {forward.end_detail}) before meeting the backward "
-            f"curve; {reach}. The optimum then needs switch points on the maximum velocity "
-            "curve, which the seed paper's algorithm does not cover"
-        )
-        result.limit = limits.names[forward.end_row.row] if forward.end_row else None
-        return result
-    if forward.end == "path_end":
-        result.status = "not_met"
-        result.message = (
-            f"the forward curve reaches the end of the path (ṡ = "
-            f"{float(forward.end_y[1]):.6g}) without meeting the backward curve, "
-            f"which ended by '{backward.end}' at {at(s_b)}"
-        )
-        return result
-    result.message = f"forward integration: {forward.end_detail or forward.end}"
+
+    backward = [curve([s_end, sd_end], MIN, "final state")]
+    bridges: list[Curve] = []
+    points: list[SwitchPoint] = []
+    extra: np.ndarray | None = None
+    result = PhasePlaneResult("failed", "")
+    for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
+        found = find_switch_points(limits, s_start, s_end, extra=extra)
+        new = [p for p in found if all(abs(p.s - q.s) > 16 * _EPS * length for q in points)]
+        points = sorted(points + new, key=lambda p: p.s)
+        backward += [curve(start_states(p)[0], MIN, f"{p.kind} switch point") for p in new]
+        for p in new:
+            if p.kind == "singular":
+                (sa, va), (sb, vb) = start_states(p)
+                if va > 0 and vb > 0:
+                    bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
+        meet = CurveSet(backward)
+        forward = [curve([s_start, sd_start], MAX, "initial state", meet)]
+        forward += [curve(start_states(p)[1], MAX, f"{p.kind} switch point", meet) for p in points]
+        curves = backward + forward + bridges
+        failed = [c for c in curves if c.end == "failed"]
+        if failed:
+            c = failed[0]
+            return PhasePlaneResult(
+                "failed",
+                f"integration from the {c.label}: {c.end_detail}",
+                curves=curves,
+                location=float(c.end_y[0]),
+            )
+        result, gap = _assemble(limits, curves, s_start, s_end, sd_start, sd_end, rtol, at)
+        result.switch_points = points
+        if gap is None:
+            return result
+        extra = np.linspace(gap[0], gap[1], 401)
+    result.status = "failed"
     return result
 
 
-def _assemble(result: PhasePlaneResult) -> PhasePlaneResult:
-    forward, backward = result.forward, result.backward
-    assert forward is not None and backward is not None
-    t_fwd = float(forward.end_t)
-    s_m, sd_m = float(forward.end_y[0]), float(forward.end_y[1])
-    # where the backward curve passes s_m (local backward time tb <= 0)
-    sigma_m = s_m - backward.origin
-    steps_b = [(piece, st) for piece in backward.pieces for st in piece.steps]
-    hit = None
-    for k, (_, st) in enumerate(steps_b):
-        lo, hi = sorted((float(st.y0[0]), float(st.y1[0])))
-        if lo <= sigma_m <= hi:
-            hit = k
-            break
-    if hit is None:
-        result.status = "failed"
-        result.message = "internal: the switch point is not on the backward curve"
-        return result
-    tb = float(_invert(steps_b[hit][1], np.array([sigma_m]))[0][0])
-    t_bwd = -tb
-    duration = t_fwd + t_bwd
-    segments: list[Segment] = []
-    for piece in forward.pieces:
-        for st in piece.steps:
-            segments.append(Segment(st, min(st.t0, st.t1), max(st.t0, st.t1), 0.0, piece.rhs, MAX))
-    for k, (piece, st) in enumerate(steps_b[: hit + 1]):
-        lo = tb if k == hit else min(st.t0, st.t1)
-        hi = max(st.t0, st.t1)
+def _envelope(
+    curves: list[Curve], s_start: float, s_end: float, tol: float
+) -> tuple[list[tuple[int, float, float]], tuple[float, float] | None]:
+    """Lower envelope of the curves on ``[s_start, s_end]`` as ``(curve, s_lo, s_hi)`` pieces,
+    or the first gap ``(s_a, s_b)`` no curve covers."""
+    from scipy.optimize import brentq
+
+    spans = [c.s_range() for c in curves]
+    # curves end at located events: coverage is judged to round-off of the parameter
+    slack = 64 * _EPS * max(abs(s_start), abs(s_end), tol)
+    points = [s_start, s_end]
+    for c, (lo, hi) in zip(curves, spans, strict=True):
         if hi > lo:
-            segments.append(Segment(st, lo, hi, duration, piece.rhs, MIN))
-    segments = [sg for sg in segments if sg.t_end > sg.t_start]
-    result.time_law = TimeLaw(segments)
-    result.status = "optimal"
-    result.t_forward = t_fwd
-    result.t_backward = t_bwd
-    result.switch_s = s_m
-    result.switch_sd = sd_m
-    result.backward_events = [ev for ev in backward.events if ev.t >= tb]
-    result.message = "the forward and backward curves meet"
-    return result
+            points += [c.origin + float(st.y0[0]) for st in c.steps()] + [lo, hi]
+    raw = np.unique(np.clip(np.asarray(points), s_start, s_end))
+    keep = [float(raw[0])]
+    for x in raw[1:]:
+        if x - keep[-1] > slack:
+            keep.append(float(x))
+    keep[-1] = float(s_end)
+    pts = np.asarray(keep)
+    best: list[int] = []
+    for a, b in itertools.pairwise(pts):
+        mid = 0.5 * (a + b)
+        values = [
+            (float(c.velocity_at(np.array([mid]))[0]), i)
+            for i, (c, (lo, hi)) in enumerate(zip(curves, spans, strict=True))
+            if lo - slack <= a and b <= hi + slack and hi > lo
+        ]
+        values = [(v, i) for v, i in values if math.isfinite(v)]
+        if not values:
+            return [], (float(a), float(b))
+        best.append(min(values)[1])
+    pieces: list[tuple[int, float, float]] = []
+    start = float(pts[0])
+    for i in range(len(best)):
+        if i + 1 < len(best) and best[i + 1] == best[i]:
+            continue
+        end = float(pts[i + 1])
+        if i + 1 < len(best):
+            ca, cb = curves[best[i]], curves[best[i + 1]]
+            m0, m1 = 0.5 * (pts[i] + pts[i + 1]), 0.5 * (pts[i + 1] + pts[i + 2])
+            la, ha = spans[best[i]]
+            lb, hb = spans[best[i + 1]]
+            if la <= m0 and m1 <= ha and lb <= m0 and m1 <= hb:  # both cover: a crossing
+
+                def diff(x: float, ca: Curve = ca, cb: Curve = cb) -> float:
+                    return float(
+                        ca.velocity_at(np.array([x]))[0] - cb.velocity_at(np.array([x]))[0]
+                    )
+
+                d0, d1 = diff(m0), diff(m1)
+                if d0 < 0 < d1:
+                    end = float(
+                        brentq(diff, m0, m1, xtol=4 * _EPS * max(abs(m0), tol), rtol=4 * _EPS)
+                    )
+        pieces.append((best[i], start, end))
+        start = end
+    return pieces, None
+
+
+def _assemble(
+    limits: ProjectedLimits,
+    curves: list[Curve],
+    s_start: float,
+    s_end: float,
+    sd_start: float,
+    sd_end: float,
+    rtol: float,
+    at: Callable[[float], str],
+) -> tuple[PhasePlaneResult, tuple[float, float] | None]:
+    """The optimal profile from the curves, or a failure; with the gap no curve covers."""
+    length = s_end - s_start
+    pieces, gap = _envelope(curves, s_start, s_end, length)
+    if gap is not None:
+        before = [
+            c for c in curves if abs(c.s_range()[1] - gap[0]) <= 1e-9 * length and c.direction > 0
+        ]
+        why = (
+            f" ({before[0].label}: {before[0].end_detail})"
+            if before and before[0].end_detail
+            else ""
+        )
+        return PhasePlaneResult(
+            "failed",
+            f"no switch point found after the boundary is reached at {at(gap[0])}{why}",
+            curves=curves,
+            location=gap[0],
+        ), gap
+    speed_scale = max(
+        max(
+            (float(np.nanmax(np.abs([st.y0[1] for st in c.steps()]))) for c in curves if c.steps()),
+            default=1.0,
+        ),
+        1e-300,
+    )
+    tol = 1e-6 * speed_scale
+    # boundary states
+    first, last = pieces[0], pieces[-1]
+    v0 = float(curves[first[0]].velocity_at(np.array([s_start]))[0])
+    v1 = float(curves[last[0]].velocity_at(np.array([s_end]))[0])
+    for label, want, got, s, idx in (
+        ("start", sd_start, v0, s_start, first[0]),
+        ("end", sd_end, v1, s_end, last[0]),
+    ):
+        if want > got + 1e3 * max(rtol, _EPS) * max(want, speed_scale):
+            c = curves[idx]
+            name = _binding_label(limits, c, s)
+            verb = (
+                "from which the end can still be reached"
+                if label == "start"
+                else "that can be reached from the start"
+            )
+            return PhasePlaneResult(
+                "infeasible",
+                f"{label}_velocity {want:.10g} is too high: the largest {verb} is {got:.10g} "
+                f"(limited by {name})",
+                curves=curves,
+                location=s,
+                limit=name,
+            ), None
+    # continuity between pieces; a stall inside means the path cannot be passed
+    for (ia, _, sa), (ib, _, _) in itertools.pairwise(pieces):
+        va = float(curves[ia].velocity_at(np.array([sa]))[0])
+        vb = float(curves[ib].velocity_at(np.array([sa]))[0])
+        if abs(va - vb) > tol or not min(va, vb) > tol:
+            stalled = [c for c in (curves[ia], curves[ib]) if c.end == "stall"]
+            c = stalled[0] if stalled else curves[ia]
+            s_x = float(c.end_y[0])
+            stall_name = _active_name(limits, c)
+            if c.direction > 0:
+                msg = (
+                    f"cannot get past {at(s_x)}: even at maximum acceleration the path "
+                    f"velocity falls to zero (limited by {stall_name})"
+                )
+            else:
+                msg = (
+                    f"cannot come to rest at the end: from before {at(s_x)}, even at maximum "
+                    f"deceleration the end is overshot (limited by {stall_name})"
+                )
+            if not stalled:
+                msg = f"the profile is discontinuous at {at(sa)} ({va:.6g} vs {vb:.6g})"
+                return PhasePlaneResult("failed", msg, curves=curves, location=sa), None
+            return PhasePlaneResult(
+                "infeasible", msg, curves=curves, location=s_x, limit=stall_name
+            ), None
+    arcs: list[Arc] = []
+    clock = 0.0
+    for idx, lo, hi in pieces:
+        c = curves[idx]
+        t_lo = float(c.locate(np.array([lo]))[0][0])
+        t_hi = float(c.locate(np.array([hi]))[0][0])
+        arcs.append(Arc(c, lo, hi, t_lo, t_hi, clock - t_lo))
+        clock += t_hi - t_lo
+    segments: list[Segment] = []
+    for arc in arcs:
+        for piece in arc.curve.pieces:
+            for st in piece.steps:
+                lo_t = max(min(st.t0, st.t1), arc.t_lo)
+                hi_t = min(max(st.t0, st.t1), arc.t_hi)
+                # skip overlaps of round-off length (a piece boundary met by arc.t_lo)
+                if hi_t - lo_t > 16 * _EPS * max(abs(lo_t), abs(hi_t), clock):
+                    segments.append(Segment(st, lo_t, hi_t, arc.offset, piece.rhs, arc.curve.mode))
+    result = PhasePlaneResult(
+        "optimal",
+        "the extremal curves form a continuous profile",
+        curves=curves,
+        arcs=arcs,
+        time_law=TimeLaw(segments),
+    )
+    result.events = _events(limits, arcs)
+    return result, None
+
+
+def _active_at(curve: Curve, t: float) -> Active:
+    for piece in curve.pieces:
+        for st in piece.steps:
+            if min(st.t0, st.t1) <= t <= max(st.t0, st.t1):
+                return piece.active
+    return curve.pieces[-1].active if curve.pieces else Active(-1, 0)
+
+
+def _active_name(limits: ProjectedLimits, curve: Curve) -> str | None:
+    if not curve.pieces:
+        return None
+    active = curve.pieces[-1].active
+    return limits.vnames[active.row] if active.order == 1 else limits.names[active.row]
+
+
+def _binding_label(limits: ProjectedLimits, curve: Curve, s: float) -> str:
+    t = float(curve.locate(np.array([s]))[0][0])
+    active = _active_at(curve, t)
+    if active.row < 0:
+        return "the limits"
+    return active.label(limits)
+
+
+def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float, str, str]]:
+    out: list[tuple[float, float, str, str]] = []
+    for arc in arcs:
+        for ev in arc.curve.events:
+            if arc.t_lo < ev.t < arc.t_hi:
+                first, second = (
+                    (ev.before, ev.after) if arc.curve.direction > 0 else (ev.after, ev.before)
+                )
+                out.append(
+                    (
+                        ev.t + arc.offset,
+                        ev.s,
+                        "saturation",
+                        f"{first.label(limits)} → {second.label(limits)}",
+                    )
+                )
+    modes = {MAX: "maximum", MIN: "minimum"}
+    for left, right in itertools.pairwise(arcs):
+        a = _active_at(left.curve, left.t_hi)
+        b = _active_at(right.curve, right.t_lo)
+        t = left.t_hi + left.offset
+        if b.order == 0:  # entering the bridge through a singular point: one event for both
+            after = (
+                _active_at(arcs[arcs.index(right) + 1].curve, 0.0)
+                if arcs.index(right) + 1 < len(arcs)
+                else b
+            )
+            out.append(
+                (
+                    t,
+                    left.s_hi,
+                    "switch",
+                    f"{modes[left.curve.mode]} → maximum progress acceleration through a "
+                    f"zero-inertia point ({a.label(limits)} → {after.label(limits)})",
+                )
+            )
+            continue
+        if a.order == 0:
+            continue
+        if a == b:
+            continue  # another curve, the same saturated limit: nothing changes
+        if a.order == 1 or b.order == 1 or left.curve.mode == right.curve.mode:
+            kind, detail = "saturation", f"{a.label(limits)} → {b.label(limits)}"
+        else:
+            kind = "switch"
+            detail = (
+                f"{modes[left.curve.mode]} → {modes[right.curve.mode]} progress "
+                f"acceleration ({a.label(limits)} → {b.label(limits)})"
+            )
+        out.append((t, left.s_hi, kind, detail))
+    out.sort(key=lambda e: e[0])
+    return out

@@ -46,7 +46,8 @@ class TimeLaw:
     """``s(t)``, ``ṡ(t)``, ``s̈(t)`` on ``[0, duration]`` (dense, to the integrator's order)."""
 
     def __init__(self, segments: list[Segment]):
-        segments = sorted(segments, key=lambda sg: sg.t_start)
+        # among segments starting at the same time the lookup takes the last: the longest
+        segments = sorted(segments, key=lambda sg: (sg.t_start, sg.t_end - sg.t_start))
         self.segments = segments
         self._starts = np.array([sg.t_start for sg in segments])
         self.duration = float(segments[-1].t_end)

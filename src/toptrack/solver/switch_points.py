@@ -1,0 +1,265 @@
+"""Candidate switch points on the maximum velocity curve (MVC) and the velocity-limit curve.
+
+The optimal profile can touch the boundary of the admissible region only at *switch points*,
+from which a backward (minimum-s̈) curve and a forward (maximum-s̈) curve both stay below it:
+
+* **tangent** points of the acceleration MVC, where the extremal trajectory's slope equals the
+  MVC's, ``α(s) = MVC(s)·MVC′(s)`` with ``α`` the single admissible s̈ on the MVC — roots of
+  that difference going from + to − (Brent's method on a sampling, refined to round-off);
+* **kinks** of the MVC, where the pair of rows that sets it changes (located by bisection);
+* **breakpoints** of the path (knots) and of the limits (Coulomb friction reversals);
+* **velocity** switch points, where the acceleration needed to follow the velocity-limit curve
+  comes back above the smallest admissible one, and where the binding velocity limit changes;
+* **transitions** between the acceleration MVC and the velocity-limit curve.
+
+Every extremal curve started on the boundary bounds the optimum from above (comparison
+principle: the optimal trajectory passes below the starting point), so superfluous candidates
+cannot make the result wrong — their curves either leave the admissible region at once or lie
+above the optimum.  A missing candidate shows up as a gap in the envelope of the curves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..limits.base import ProjectedLimits
+from .curves import safe_evaluate
+from .rows import acceleration_bounds, max_velocity
+
+__all__ = ["SwitchPoint", "boundary_profile", "find_switch_points"]
+
+FloatArray = NDArray[np.float64]
+_EPS = float(np.finfo(float).eps)
+
+
+@dataclass(frozen=True)
+class SwitchPoint:
+    s: float
+    sd: float
+    kind: str
+    detail: str = ""
+    sdd: float = float("nan")
+    """For singular points: the path acceleration of the optimal trajectory through it."""
+
+
+@dataclass
+class _Profile:
+    s: FloatArray
+    mvc_acc: FloatArray
+    vlc: FloatArray
+    pair: NDArray[np.int64]
+    vrow: NDArray[np.int64]
+
+    @property
+    def value(self) -> FloatArray:
+        return np.asarray(np.minimum(self.mvc_acc, self.vlc), dtype=float)
+
+
+def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
+    """The MVC (acceleration and velocity parts) at the parameters ``s``."""
+    co = safe_evaluate(limits, s)
+    mv = max_velocity(co)
+    return _Profile(s, mv.acceleration, mv.velocity, mv.pair, mv.velocity_row)
+
+
+def _mvc_at(limits: ProjectedLimits, s: float) -> tuple[float, float, tuple[int, int], int]:
+    p = boundary_profile(limits, np.array([s]))
+    return (
+        float(p.mvc_acc[0]),
+        float(p.vlc[0]),
+        (int(p.pair[0, 0]), int(p.pair[0, 1])),
+        int(p.vrow[0]),
+    )
+
+
+def _tangent_function(limits: ProjectedLimits, s: FloatArray, h: float) -> FloatArray:
+    """``α(s) − MVC(s)·MVC′(s)`` on the acceleration MVC (central differences for MVC′)."""
+    mid = boundary_profile(limits, s)
+    plus = boundary_profile(limits, s + h)
+    minus = boundary_profile(limits, s - h)
+    v = mid.mvc_acc
+    with np.errstate(invalid="ignore"):
+        slope = (plus.mvc_acc - minus.mvc_acc) / (2 * h)
+    co = safe_evaluate(limits, s)
+    bd = acceleration_bounds(co, np.where(np.isfinite(v), v, 0.0))
+    alpha = 0.5 * (np.clip(bd.upper, -1e300, 1e300) + np.clip(bd.lower, -1e300, 1e300))
+    return np.asarray(alpha - v * slope, dtype=float)
+
+
+def _velocity_function(limits: ProjectedLimits, s: FloatArray) -> FloatArray:
+    """On the velocity-limit curve: (s̈ needed to follow it) − (smallest admissible s̈)."""
+    prof = boundary_profile(limits, s)
+    co = safe_evaluate(limits, s)
+    v = np.where(np.isfinite(prof.vlc), prof.vlc, 0.0)
+    j = np.clip(prof.vrow, 0, None)
+    idx = np.arange(len(s))
+    if co.e.shape[1] == 0:
+        return np.full(len(s), np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        need = -co.ed[idx, j] * v * v / co.e[idx, j]
+    bd = acceleration_bounds(co, v)
+    return np.asarray(need - bd.lower, dtype=float)
+
+
+def _bisect(pred: object, a: float, b: float) -> float:
+    """Boundary between ``pred(a)`` and ``pred(b)`` (which differ), to round-off."""
+    fa = pred(a)  # type: ignore[operator]
+    for _ in range(200):
+        mid = 0.5 * (a + b)
+        if mid in (a, b):
+            break
+        if pred(mid) == fa:  # type: ignore[operator]
+            a = mid
+        else:
+            b = mid
+    return 0.5 * (a + b)
+
+
+def _singular_points(
+    limits: ProjectedLimits, grid: FloatArray, s_start: float, s_end: float
+) -> list[SwitchPoint]:
+    """Zero-inertia points: a row's ``a_k(s)`` vanishes where the MVC is set by that row alone
+    (``lo ≤ b_k ṡ² + d_k ṡ + c_k ≤ hi``).  The optimal trajectory crosses them with the slope
+    from differentiating the row along it (L'Hôpital): with ``x = ṡ²``,
+    ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``."""
+    from scipy.optimize import brentq
+
+    length = s_end - s_start
+    co = safe_evaluate(limits, grid)
+    out: list[SwitchPoint] = []
+    h = 1e-5 * length
+    for k in range(limits.m):
+        a = co.a[:, k]
+        for i in np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]:
+            root = float(
+                brentq(
+                    lambda x, k=k: float(safe_evaluate(limits, np.array([x])).a[0, k]),
+                    grid[i],
+                    grid[i + 1],
+                    xtol=4 * _EPS * max(abs(grid[i]), length),
+                )
+            )
+            if not s_start + 2 * h < root < s_end - 2 * h:
+                continue
+            prof = boundary_profile(limits, np.array([root]))
+            v = float(prof.value[0])
+            if not (np.isfinite(v) and v > 0):
+                continue
+            c3 = safe_evaluate(limits, np.array([root - h, root, root + h]))
+            # the MVC there must be the row's own static bound, b v² + d v + c = lo or hi
+            b1, c1, d1 = float(c3.b[1, k]), float(c3.c[1, k]), float(c3.d[1, k])
+            static = b1 * v * v + d1 * v + c1
+            scale = abs(b1 * v * v) + abs(d1 * v) + abs(c1) + 1e-300
+            if min(abs(static - limits.hi[k]), abs(static - limits.lo[k])) > 1e-6 * scale:
+                continue
+            row = [getattr(c3, f)[:, k] for f in ("a", "b", "c", "d")]
+            da, db, dc, dd = ((r[2] - r[0]) / (2 * h) for r in row)
+            b0, d0 = float(row[1][1]), float(row[3][1])
+            denom = da / 2 + b0 + d0 / (2 * v)
+            if denom == 0:
+                continue
+            xp = -(db * v * v + dd * v + dc) / denom
+            out.append(
+                SwitchPoint(
+                    root, v, "singular", f"a of {limits.names[k]} vanishes", sdd=float(xp / 2)
+                )
+            )
+    return out
+
+
+def find_switch_points(
+    limits: ProjectedLimits,
+    s_start: float,
+    s_end: float,
+    *,
+    samples: int = 1000,
+    extra: FloatArray | None = None,
+) -> list[SwitchPoint]:
+    """All candidate switch points on ``[s_start, s_end]`` (see the module docstring)."""
+    from scipy.optimize import brentq
+
+    length = s_end - s_start
+    grid = np.unique(
+        np.concatenate(
+            [
+                np.linspace(s_start, s_end, samples + 1),
+                limits.breakpoints,
+                np.zeros(0) if extra is None else extra,
+            ]
+        )
+    )
+    grid = grid[(grid >= s_start) & (grid <= s_end)]
+    prof = boundary_profile(limits, grid)
+    out: list[SwitchPoint] = []
+    h = 1e-6 * length
+
+    def add(s: float, kind: str, detail: str = "") -> None:
+        if not s_start < s < s_end:
+            return
+        acc, vel, _, _ = _mvc_at(limits, s)
+        value = min(acc, vel)
+        if np.isfinite(value) and value > 0:
+            out.append(SwitchPoint(s, value, kind, detail))
+
+    acc_binding = prof.mvc_acc < prof.vlc
+    # tangent points of the acceleration MVC (within stretches set by one pair of rows)
+    inner = (grid > s_start + h) & (grid < s_end - h)
+    g = np.full(grid.shape, np.nan)
+    g[inner] = _tangent_function(limits, grid[inner], h)
+    for i in range(len(grid) - 1):
+        same = (prof.pair[i] == prof.pair[i + 1]).all()
+        if not (acc_binding[i] and acc_binding[i + 1] and same):
+            continue
+        if np.isfinite(g[i]) and np.isfinite(g[i + 1]) and g[i] > 0 >= g[i + 1]:
+            root = float(
+                brentq(
+                    lambda x: float(_tangent_function(limits, np.array([x]), h)[0]),
+                    grid[i],
+                    grid[i + 1],
+                    xtol=4 * _EPS * max(abs(grid[i]), length),
+                )
+            )
+            add(root, "tangent")
+    # kinks: the pair of rows setting the acceleration MVC changes; the binding velocity
+    # row changes; the MVC changes between its acceleration and velocity parts
+    for i in range(len(grid) - 1):
+        a, b = float(grid[i]), float(grid[i + 1])
+        if acc_binding[i] and acc_binding[i + 1] and not (prof.pair[i] == prof.pair[i + 1]).all():
+            add(_bisect(lambda x: _mvc_at(limits, x)[2], a, b), "kink")
+        if not acc_binding[i] and not acc_binding[i + 1] and prof.vrow[i] != prof.vrow[i + 1]:
+            add(_bisect(lambda x: _mvc_at(limits, x)[3], a, b), "velocity kink")
+        if acc_binding[i] != acc_binding[i + 1]:
+            add(
+                _bisect(lambda x: bool(_mvc_at(limits, x)[0] < _mvc_at(limits, x)[1]), a, b),
+                "transition",
+            )
+    # velocity switch points: following the VLC becomes possible again
+    vel = ~acc_binding & np.isfinite(prof.vlc)
+    if np.any(vel):
+        f = _velocity_function(limits, grid)
+        for i in range(len(grid) - 1):
+            if vel[i] and vel[i + 1] and prof.vrow[i] == prof.vrow[i + 1] and f[i] < 0 <= f[i + 1]:
+                root = float(
+                    brentq(
+                        lambda x: float(_velocity_function(limits, np.array([x]))[0]),
+                        grid[i],
+                        grid[i + 1],
+                        xtol=4 * _EPS * max(abs(grid[i]), length),
+                    )
+                )
+                add(root, "velocity")
+    for bp in limits.breakpoints:
+        add(float(bp), "breakpoint")
+    out += _singular_points(limits, grid, s_start, s_end)
+    # at coinciding candidates keep the singular one (it carries the crossing slope)
+    out.sort(key=lambda p: (p.s, p.kind != "singular"))
+    unique: list[SwitchPoint] = []
+    for p in out:
+        if not unique or abs(p.s - unique[-1].s) > 1e3 * _EPS * max(abs(p.s), length):
+            unique.append(p)
+        elif p.kind == "singular" and unique[-1].kind != "singular":
+            unique[-1] = p
+    return unique

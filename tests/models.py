@@ -1,0 +1,50 @@
+"""Small analytic test models (not references: inputs for the cross-checks)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toptrack.system.callables import CallableSystem
+
+
+def random_arm(n: int, seed: int) -> tuple[CallableSystem, dict[str, np.ndarray]]:
+    """A random n-DOF system with a configuration-dependent mass matrix and gravity.
+
+    ``M(q) = M0 + Σ_k sin(q_k) S_k`` (``M0`` diagonally dominant, ``S_k`` small symmetric, so
+    ``M`` stays positive definite), ``Π(q) = G Σ_i w_i sin(q_i)``.  The velocity terms are the
+    Christoffel contraction of the closed-form ``∂M/∂q_k = cos(q_k) S_k``:
+    ``h_i = Σ_k cos(q_k) v_k (S_k v)_i − ½ cos(q_i) vᵀ S_i v``.
+    """
+    rng = np.random.default_rng(seed)
+    base = rng.normal(size=(n, n)) * 0.3
+    m0 = base @ base.T + np.diag(rng.uniform(1.0, 3.0, n))
+    s = rng.normal(size=(n, n, n)) * 0.15
+    s = 0.5 * (s + np.swapaxes(s, 1, 2))
+    w = rng.uniform(-1.0, 1.0, n) * 5.0
+
+    def mass(q: np.ndarray) -> np.ndarray:
+        return m0 + np.einsum("...k,kij->...ij", np.sin(q), s)
+
+    def velocity(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        cv = np.cos(q) * v
+        term1 = np.einsum("...k,kij,...j->...i", cv, s, v)
+        term2 = 0.5 * np.cos(q) * np.einsum("...j,ijk,...k->...i", v, s, v)
+        return np.asarray(term1 - term2)
+
+    def gravity(q: np.ndarray) -> np.ndarray:
+        return np.asarray(w * np.cos(q))
+
+    system = CallableSystem(
+        n, mass_matrix=mass, velocity_term=velocity, gravity=gravity, vectorized=True
+    )
+    limits = {
+        "torque": rng.uniform(8.0, 20.0, n) + np.abs(w),
+        "velocity": rng.uniform(0.8, 2.0, n),
+        "acceleration": rng.uniform(1.0, 4.0, n),
+    }
+    return system, limits
+
+
+def random_waypoints(n: int, seed: int, count: int = 5) -> np.ndarray:
+    rng = np.random.default_rng(1000 + seed)
+    return np.cumsum(rng.uniform(-1.0, 1.0, size=(count, n)), axis=0)

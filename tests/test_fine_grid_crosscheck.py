@@ -1,0 +1,148 @@
+"""The general solver against an independent fine-grid reference (tests/reference/fine_grid.py:
+the exact optimum of the first-order discretization on grids of 2¹¹…2¹⁷ intervals,
+Richardson-extrapolated, with an error estimate).  The reference gets the path rows from the
+problem's closed forms, never from toptrack.
+
+Cases: the circle under box acceleration limits (its profile touches the MVC at the
+zero-inertia point s = π/2); two tangent arcs whose curvature jumps (a discontinuous MVC);
+a spline under velocity and acceleration limits (arcs on a varying velocity-limit curve); a
+random dynamic model with torque, velocity and acceleration limits (slow).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import toptrack
+from reference.fine_grid import extrapolated_time
+from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
+from toptrack.path.explicit import CallablePath, SplinePath
+from toptrack.path.implicit import ImplicitPath, SymbolicEquations
+from toptrack.system.tensor import TensorSystem
+
+POINT_MASS = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
+
+
+def agree(sol: toptrack.Solution, value: float, err: float) -> None:
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)
+    for kind, viol in sol.checks.relative_violations.items():
+        assert viol < 1e-9, kind
+
+
+def test_circle_touches_the_maximum_velocity_curve_at_a_singular_point() -> None:
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a = np.column_stack([-np.sin(s), np.cos(s)])
+        b = np.column_stack([-np.cos(s), -np.sin(s)])
+        return a, b, np.zeros_like(a)
+
+    value, err = extrapolated_time(rows, [-1, -1], [1, 1], 0.1, 3.0)
+    eq = SymbolicEquations(["x", "y"], ["x**2 + y**2 - 1"], "atan2(y, x)")
+    path = ImplicitPath(eq, [math.cos(0.1), math.sin(0.1)], [math.cos(3.0), math.sin(3.0)])
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [ForceLimit([1.0, 1.0])]))
+    agree(sol, value, err)
+    assert [p.kind for p in sol.result.switch_points if p.kind == "singular"] == ["singular"]
+    assert any("zero-inertia" in e.detail for e in sol.events)
+
+
+def _two_arcs() -> tuple[CallablePath, object]:
+    r2, s1, s_end = 0.3, 1.0, 1.6
+    center2 = np.array([math.cos(s1), math.sin(s1)]) * (1 - r2)
+
+    def split(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        first = s < s1
+        phi = np.where(first, s, s1 + (s - s1) / r2)
+        radius = np.where(first, 1.0, r2)
+        center = np.where(first[:, None], 0.0, center2)
+        return phi, radius, center
+
+    def q(s: np.ndarray) -> np.ndarray:
+        phi, radius, center = split(s)
+        return center + radius[:, None] * np.column_stack([np.cos(phi), np.sin(phi)])
+
+    def dq(s: np.ndarray) -> np.ndarray:
+        phi, _, _ = split(s)
+        return np.column_stack([-np.sin(phi), np.cos(phi)])
+
+    def ddq(s: np.ndarray) -> np.ndarray:
+        phi, radius, _ = split(s)
+        return -np.column_stack([np.cos(phi), np.sin(phi)]) / radius[:, None]
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b = dq(s), ddq(s)
+        return a, b, np.zeros_like(a)
+
+    return CallablePath(q, dq, ddq, 0.0, s_end, ["x", "y"], breakpoints=[s1]), rows
+
+
+def test_curvature_jump_is_a_discontinuous_switch_point() -> None:
+    path, rows = _two_arcs()
+    value, err = extrapolated_time(rows, [-1, -1], [1, 1], 0.0, 1.6)  # type: ignore[arg-type]
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [AccelerationLimit([1.0, 1.0])]))
+    agree(sol, value, err)
+    assert any(p.kind == "breakpoint" and p.s == 1.0 for p in sol.result.switch_points)
+
+
+def test_spline_under_velocity_and_acceleration_limits() -> None:
+    waypoints = np.array([[0.0, 0.0], [0.6, -0.4], [1.1, 0.5], [1.3, 1.6], [2.0, 1.8]])
+    vmax, amax = np.array([0.8, 0.6]), np.array([1.5, 1.0])
+    path = SplinePath(waypoints, coordinates=["x", "y"])
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        _, dq, ddq = path.evaluate(s)  # the spline itself is the problem's input
+        return dq, ddq, np.zeros_like(dq)
+
+    def cap(s: np.ndarray) -> np.ndarray:
+        dq = path.evaluate(s)[1]
+        with np.errstate(divide="ignore"):
+            return np.min(vmax / np.abs(dq), axis=1)
+
+    value, err = extrapolated_time(rows, -amax, amax, 0.0, 1.0, cap=cap)
+    sol = toptrack.solve(
+        toptrack.Problem(POINT_MASS, path, [VelocityLimit(vmax), AccelerationLimit(amax)])
+    )
+    agree(sol, value, err)
+    assert any(
+        ("limit" in e.detail and e.detail.startswith("v")) or "→ v" in e.detail for e in sol.events
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("n", "seed"), [(2, 1), (4, 3)])
+def test_random_dynamics_against_the_fine_grid(n: int, seed: int) -> None:
+    from models import random_arm, random_waypoints
+
+    system, lim = random_arm(n, seed)
+    path = SplinePath(random_waypoints(n, seed))
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = path.evaluate(s)
+        m = system._m(q)  # the model's own closed forms (tests/models.py)
+        a_t = np.einsum("nij,nj->ni", m, dq)
+        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
+        c_t = system._g(q)
+        zero = np.zeros_like(dq)
+        return (np.hstack([a_t, dq]), np.hstack([b_t, ddq]), np.hstack([c_t, zero]))
+
+    def cap(s: np.ndarray) -> np.ndarray:
+        dq = path.evaluate(s)[1]
+        with np.errstate(divide="ignore"):
+            return np.min(lim["velocity"] / np.abs(dq), axis=1)
+
+    lo = -np.concatenate([lim["torque"], lim["acceleration"]])
+    value, err = extrapolated_time(rows, lo, -lo, 0.0, 1.0, cap=cap)
+    sol = toptrack.solve(
+        toptrack.Problem(
+            system,
+            path,
+            [
+                ForceLimit(lim["torque"]),
+                VelocityLimit(lim["velocity"]),
+                AccelerationLimit(lim["acceleration"]),
+            ],
+        )
+    )
+    agree(sol, value, err)

@@ -1,0 +1,153 @@
+"""The general solver on problems with closed-form answers (design.md §4 failure modes).
+
+Expected values:
+* double integrator m ẍ = Q, |Q| ≤ C (a = C/m) over D: bang-bang T = 2√(D/a); with a velocity
+  cap v (v² < aD): trapezoid T = D/v + v/a; between boundary velocities v0, v1 the peak v_p
+  solves D = (2v_p² − v0² − v1²)/(2a), T = (2v_p − v0 − v1)/a; the largest start velocity from
+  which the end can still be reached at rest is √(2aD) (then T = √(2D/a));
+* acceleration limits only, path scaled by λ: T(λ) = √λ·T(1) (q̈ = q′s̈ + q″ṡ² scales by λ
+  when t scales by √λ);
+* unit point mass on the unit circle with |q̈_x|, |q̈_y| ≤ A: the MVC is
+  ṡ² = A(|cos s| + |sin s|) (the support function of the square in the normal direction);
+* a force that only exists near one point, Π = G y exp(−(x − ½)²/w²), on the line y = 0:
+  |Q_y| = G exp(−(x − ½)²/w²) ≤ C_y fails from x = ½ − w√ln(G/C_y) on, at any speed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import toptrack
+from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
+from toptrack.path.explicit import SplinePath
+from toptrack.path.implicit import ImplicitPath, SymbolicEquations
+from toptrack.solver.rows import max_velocity
+from toptrack.system.tensor import TensorSystem
+
+
+def double_integrator(distance: float, limits: list, **kw: float) -> toptrack.Problem:  # type: ignore[type-arg]
+    system = TensorSystem(["x"], [["2"]])  # m = 2
+    path = ImplicitPath(SymbolicEquations(["x"], [], None), [0.0], [distance])
+    return toptrack.Problem(system, path, limits, **kw)
+
+
+def test_velocity_limit_arc_is_followed() -> None:
+    # a = C/m = 1.5, v = 0.5, D = 2: T = D/v + v/a
+    sol = toptrack.solve(double_integrator(2.0, [ForceLimit([3.0]), VelocityLimit([0.5])]))
+    assert sol.duration == pytest.approx(2.0 / 0.5 + 0.5 / 1.5, rel=1e-12)
+    details = [e.detail for e in sol.events]
+    assert details[0] == "Q1 upper → v1 limit" and details[-1] == "v1 limit → Q1 lower"
+    assert sol.events[0].t == pytest.approx(0.5 / 1.5, rel=1e-12)
+    assert sol.checks.relative_violations["velocity"] < 1e-12
+    assert sol.checks.relative_violations["force"] < 1e-12
+
+
+def test_the_largest_admissible_start_velocity_works_exactly() -> None:
+    # a = 1.5, D = 1: the end can be reached at rest from at most √(2aD) = √3
+    v0 = math.sqrt(3.0)
+    sol = toptrack.solve(double_integrator(1.0, [ForceLimit([3.0])], start_velocity=v0))
+    assert sol.status == "optimal"
+    assert sol.duration == pytest.approx(v0 / 1.5, rel=1e-10)
+    too_fast = toptrack.solve(double_integrator(1.0, [ForceLimit([3.0])], start_velocity=1.01 * v0))
+    assert too_fast.status == "infeasible"
+    assert too_fast.location == 0.0 and too_fast.limit == "Q1 lower"
+    assert "start_velocity 1.749" in too_fast.message and "is too high" in too_fast.message
+    assert f"is {v0:.10g} (limited by Q1 lower)" in too_fast.message
+
+
+def test_the_largest_reachable_end_velocity_works_exactly() -> None:
+    v1 = math.sqrt(3.0)
+    sol = toptrack.solve(double_integrator(1.0, [ForceLimit([3.0])], end_velocity=v1))
+    assert sol.duration == pytest.approx(v1 / 1.5, rel=1e-10)
+    bad = toptrack.solve(double_integrator(1.0, [ForceLimit([3.0])], end_velocity=1.01 * v1))
+    assert bad.status == "infeasible" and "end_velocity" in bad.message
+    assert bad.location == 1.0
+
+
+def test_start_velocity_above_the_velocity_limit_names_it() -> None:
+    sol = toptrack.solve(
+        double_integrator(1.0, [ForceLimit([3.0]), VelocityLimit([0.5])], start_velocity=0.505)
+    )
+    assert sol.status == "infeasible"
+    assert "exceeds the largest admissible path velocity at the start, 0.5" in sol.message
+    assert sol.limit == "the v1 limit"
+    at_cap = toptrack.solve(
+        double_integrator(1.0, [ForceLimit([3.0]), VelocityLimit([0.5])], start_velocity=0.5)
+    )
+    assert at_cap.duration == pytest.approx(1.0 / 0.5 + 0.5 / (2 * 1.5), rel=1e-11)
+
+
+def test_boundary_velocities_between() -> None:
+    v0, v1, a, d = 0.5, 0.8, 1.5, 1.0
+    vp = math.sqrt((2 * a * d + v0**2 + v1**2) / 2)
+    sol = toptrack.solve(
+        double_integrator(d, [ForceLimit([3.0])], start_velocity=v0, end_velocity=v1)
+    )
+    assert sol.duration == pytest.approx((2 * vp - v0 - v1) / a, rel=1e-12)
+    samples = sol.sample(1000.0)
+    assert samples.qd[0, 0] == pytest.approx(v0, rel=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-8, 1e-4, 1e4])
+def test_time_scales_with_the_square_root_of_the_path(scale: float) -> None:
+    waypoints = np.array([[0.0, 0.0], [0.4, -0.3], [0.9, 0.2], [1.2, 1.0]])
+    system = TensorSystem(["q1", "q2"], [["1", "0"], ["0", "1"]])
+    limits = [AccelerationLimit([1.0, 2.0])]
+    base = toptrack.solve(toptrack.Problem(system, SplinePath(waypoints), limits))
+    scaled = toptrack.solve(toptrack.Problem(system, SplinePath(scale * waypoints), limits))
+    assert scaled.status == "optimal"
+    assert scaled.duration == pytest.approx(math.sqrt(scale) * base.duration, rel=1e-10)
+    assert len(scaled.events) == len(base.events)
+
+
+def test_circle_maximum_velocity_curve_matches_the_closed_form() -> None:
+    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
+    eq = SymbolicEquations(["x", "y"], ["x**2 + y**2 - 1"], "atan2(y, x)")
+    path = ImplicitPath(eq, [math.cos(-3.0), math.sin(-3.0)], [math.cos(3.0), math.sin(3.0)])
+    problem = toptrack.Problem(system, path, [ForceLimit([0.7, 0.7])])
+    s = np.linspace(-3.0, 3.0, 301)
+    mvc = max_velocity(problem.projected_limits().evaluate(s)).acceleration
+    np.testing.assert_allclose(mvc**2, 0.7 * (np.abs(np.cos(s)) + np.abs(np.sin(s))), rtol=1e-12)
+
+
+def test_maximum_velocity_curve_reaching_zero_is_located() -> None:
+    g, cap, w = 4.0, 1.0, 0.1
+    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]], f"{g}*y*exp(-(x - 0.5)**2/{w}**2)")
+    path = ImplicitPath(SymbolicEquations(["x", "y"], ["y"], "x"), [0.0, 0.0], [1.0, 0.0])
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit([5.0, cap])]))
+    assert sol.status == "infeasible"
+    assert sol.location == pytest.approx(0.5 - w * math.sqrt(math.log(g / cap)), abs=1e-12)
+    assert "maximum velocity curve reaches zero" in sol.message and sol.limit == "Q2"
+
+
+def _spline_problem() -> toptrack.Problem:
+    import sys
+
+    sys.path.insert(0, __file__.rsplit("/", 1)[0])
+    from models import random_arm, random_waypoints
+
+    system, lim = random_arm(3, 7)
+    return toptrack.Problem(
+        system,
+        SplinePath(random_waypoints(3, 7)),
+        [
+            ForceLimit(lim["torque"]),
+            VelocityLimit(lim["velocity"]),
+            AccelerationLimit(lim["acceleration"]),
+        ],
+    )
+
+
+def test_spline_problem_is_deterministic_and_converges_monotonically() -> None:
+    problem = _spline_problem()
+    times = [
+        toptrack.solve(problem, rtol=r, verify=False).duration for r in (1e-6, 1e-8, 1e-10, 1e-12)
+    ]
+    again = toptrack.solve(problem, rtol=1e-12, verify=False).duration
+    assert again == times[-1]  # bit for bit
+    errors = [abs(t - times[-1]) for t in times[:-1]]
+    assert errors[0] >= errors[1] >= errors[2]
+    assert errors[2] < 1e-9 * times[-1]
