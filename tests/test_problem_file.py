@@ -67,3 +67,30 @@ def test_solver_options_in_the_file_are_used(tmp_path) -> None:  # type: ignore[
     data["solver"] = {"rtol": 1e-8, "method": "dop853"}
     problem = toptrack.loads(yaml.safe_dump(data))
     assert problem.metadata["rtol"] == 1e-8 and problem.metadata["method"] == "dop853"
+
+
+def test_spline_example_with_every_limit_kind(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    problem = toptrack.load(os.path.join(EXAMPLES, "arm_spline_vertical.yaml"))
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal" and sol.checks.passed
+    assert set(sol.checks.violations) == {"force", "velocity", "acceleration"}
+    report = sol.to_dict()
+    for kind in ("force", "velocity", "acceleration"):
+        assert report[f"max_{kind}_violation_relative"] <= 1e-9
+    # the reported forces are the actuator forces (friction included): where a torque limit
+    # is the saturated one they sit exactly on it
+    motion = sol.evaluate(np.linspace(0, sol.events[0].t, 50))
+    np.testing.assert_allclose(motion.force[:, 1], 25.0, rtol=1e-12)
+
+
+def test_boundary_velocities_from_the_file() -> None:
+    text = """
+system: {coordinates: [x], mass_matrix: [["1"]]}
+path: {constraints: [], start: {q: [0]}, end: {q: [1]}, start_velocity: 0.5, end_velocity: 0.5}
+limits: {force: [1.0]}
+"""
+    sol = toptrack.solve(toptrack.loads(text))
+    # from 0.5 up to v_p and back to 0.5 over 1 m at 1 m/s²: v_p = √1.25
+    assert sol.duration == pytest.approx(2 * (1.25**0.5 - 0.5), rel=1e-12)

@@ -1,7 +1,7 @@
 """The ``toptrack`` command line.
 
 Exit codes: 0 — solved (status ``optimal``); 1 — no optimal motion (``infeasible``,
-``not_met``, ``failed``: the summary says where and why); 2 — bad input (one line on stderr);
+``failed``: the summary says where and why); 2 — bad input (one line on stderr);
 3 — internal error (one line on stderr; set ``TOPTRACK_DEBUG=1`` for the traceback).
 """
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -75,6 +76,16 @@ class Problem:
     @property
     def coordinates(self) -> tuple[str, ...]:
         return tuple(self.system.coordinates)
+
+    @property
+    def friction_limit(self) -> Any:
+        """The force limit that carries friction (``None`` without friction)."""
+        from .limits.force import ForceLimit
+
+        for limit in self.limits:
+            if isinstance(limit, ForceLimit) and limit.has_friction:
+                return limit
+        return None
 
     def projected_limits(self) -> ProjectedLimits:
         """The limits projected on the path (what the phase-plane solver sees)."""

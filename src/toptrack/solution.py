@@ -43,9 +43,9 @@ class Solution:
     ----------
     status:
         ``"optimal"``; ``"infeasible"`` (no motion satisfies the limits: ``message``,
-        ``location`` and ``limit`` say where and why); ``"not_met"`` (the forward and backward
-        curves of the seed paper's algorithm do not meet — the optimum needs switch points on
-        the maximum velocity curve); ``"failed"`` (numerical failure).
+        ``location`` and ``limit`` say where and why); ``"failed"`` (a numerical failure, a
+        switch point that could not be found, or a result that failed its verification —
+        ``message`` says which).
     duration:
         Minimum time ``t₁`` (s) when optimal, else ``None``.
     events:
@@ -71,7 +71,10 @@ class Solution:
         self.duration: float | None = None
         self.events: list[Event] = []
         if result.status == "optimal" and result.time_law is not None:
-            self.trajectory = Trajectory(problem.system, path, result.time_law)
+            fl = problem.friction_limit
+            self.trajectory = Trajectory(
+                problem.system, path, result.time_law, None if fl is None else fl.friction
+            )
             self.duration = result.time_law.duration
             self.events = self._events()
 
@@ -123,7 +126,9 @@ class Solution:
         viol, rel, resid, count, worst = dense_check(
             p.system, p.path, list(p.limits), traj, points_per_step
         )
-        sim = simulate(p.system, p.path, traj, simulation_rtol) if simulation else None
+        fl = p.friction_limit
+        friction = None if fl is None else fl.friction
+        sim = simulate(p.system, p.path, traj, simulation_rtol, friction) if simulation else None
         checks = Checks(viol, rel, resid, count, sim, worst)
         size = float(np.linalg.norm(p.path.q_end - p.path.q_start))
         checks.failures.extend(judge(checks, size))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,9 +23,10 @@ FloatArray = NDArray[np.float64]
 class Samples:
     """A sampled motion.  Arrays have one row per sample.
 
-    ``t`` (s); ``q`` (rad or m), ``qd = q̇``, ``qdd = q̈`` (``(N, n)``); ``force`` the
-    generalized forces ``Q`` (N or N m, ``(N, n)``); ``s``, ``sd``, ``sdd`` the path parameter
-    and its derivatives; ``progress`` the user's progress value σ.
+    ``t`` (s); ``q`` (rad or m), ``qd = q̇``, ``qdd = q̈`` (``(N, n)``); ``force`` the actuator
+    forces (N or N m, ``(N, n)``): the generalized forces ``Q = M q̈ + h + g`` plus the friction
+    of the problem's force limits, if any; ``s``, ``sd``, ``sdd`` the path parameter and its
+    derivatives; ``progress`` the user's progress value σ.
     """
 
     t: FloatArray
@@ -40,7 +42,7 @@ class Samples:
 
     @property
     def Q(self) -> FloatArray:
-        """Alias of ``force``: the generalized forces ``Q_j``."""
+        """Alias of ``force`` (the seed paper's ``Q_j``, plus friction if any)."""
         return self.force
 
     def columns(self) -> tuple[list[str], FloatArray]:
@@ -60,7 +62,14 @@ class Samples:
 class Trajectory:
     """``q(t) = q(s(t))``, ``q̇ = q′ṡ``, ``q̈ = q′s̈ + q″ṡ²`` and ``Q`` by inverse dynamics."""
 
-    def __init__(self, system: System, path: Path, time_law: TimeLaw):
+    def __init__(
+        self,
+        system: System,
+        path: Path,
+        time_law: TimeLaw,
+        friction: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
+    ):
+        self.friction = friction
         self.system = system
         self.path = path
         self.time_law = time_law
@@ -81,6 +90,8 @@ class Trajectory:
         qd = dq * sd[:, None]
         qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
         force = self.system.inverse_dynamics(q, qd, qdd)
+        if self.friction is not None:  # Coulomb friction opposes the direction of motion q′
+            force = force + self.friction(qd, dq)
         return Samples(
             tt, q, qd, qdd, force, s, sd, sdd, self.path.progress(s), tuple(self.system.coordinates)
         )

@@ -168,8 +168,11 @@ def simulate(
     path: Path,
     trajectory: Trajectory,
     rtol: float = 1e-12,
+    friction: Any = None,
 ) -> SimulationReport:
-    """Integrate ``q̈ = FD(q, q̇, Q(t))`` with the computed ``Q(t)`` from the initial state."""
+    """Integrate ``q̈ = FD(q, q̇, τ(t) − friction)`` with the computed actuator forces ``τ(t)``
+    from the initial state.  Coulomb friction takes the sign of the planned joint velocity
+    (the simulated one would chatter at reversals); viscous friction uses the simulated one."""
     from scipy.integrate import solve_ivp
 
     n = system.n
@@ -184,7 +187,10 @@ def simulate(
 
     def rhs(t: float, y: FloatArray) -> FloatArray:
         motion = trajectory.evaluate(np.array([t]))
-        acc = system.forward_dynamics(y[:n], y[n:], motion.force[0])
+        force = motion.force[0]
+        if friction is not None:
+            force = force - friction(y[n:], motion.qd[0])
+        acc = system.forward_dynamics(y[:n], y[n:], force)
         return np.concatenate([y[n:], acc])
 
     state = np.concatenate([q0, qd_start])

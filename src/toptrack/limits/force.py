@@ -101,11 +101,19 @@ class ForceLimit(SecondOrderLimit):
         return a, b, c, d
 
     def quantity(self, system: System, q: FloatArray, v: FloatArray, acc: FloatArray) -> FloatArray:
-        out = system.inverse_dynamics(q, v, acc)
+        return system.inverse_dynamics(q, v, acc) + self.friction(v)
+
+    @property
+    def has_friction(self) -> bool:
+        return self.viscous is not None or self.coulomb is not None
+
+    def friction(self, v: FloatArray, sign_of: FloatArray | None = None) -> FloatArray:
+        """``B q̇ + F sign(q̇)`` (the sign may be taken from ``sign_of`` instead of ``v``)."""
+        out = np.zeros(np.shape(v))
         if self.viscous is not None:
             out = out + self.viscous * v
         if self.coulomb is not None:
-            out = out + self.coulomb * np.sign(v)
+            out = out + self.coulomb * np.sign(v if sign_of is None else sign_of)
         return out
 
     def breakpoints(self, system: System, path: Path) -> FloatArray:
