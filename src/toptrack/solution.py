@@ -130,7 +130,8 @@ class Solution:
         friction = None if fl is None else fl.friction
         sim = simulate(p.system, p.path, traj, simulation_rtol, friction) if simulation else None
         checks = Checks(viol, rel, resid, count, sim, worst)
-        size = float(np.linalg.norm(p.path.q_end - p.path.q_start))
+        q = p.path.evaluate(np.linspace(p.path.s_start, p.path.s_end, 65))[0]
+        size = float(np.max(np.linalg.norm(q - q[0], axis=1)))  # largest excursion
         checks.failures.extend(judge(checks, size))
         self.checks = checks
         if checks.failures and self.status == "optimal":

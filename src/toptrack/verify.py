@@ -178,7 +178,8 @@ def simulate(
     n = system.n
     q0 = path.q_start
     q1 = path.q_end
-    scale_q = max(float(np.linalg.norm(q1 - q0)), 1e-300)
+    excursion = path.evaluate(np.linspace(path.s_start, path.s_end, 65))[0] - q0
+    scale_q = max(float(np.max(np.linalg.norm(excursion, axis=1))), 1e-300)
     duration = trajectory.duration
     ends = trajectory.evaluate(np.array([0.0, duration]))
     qd_start, qd_end = ends.qd[0], ends.qd[1]

@@ -55,6 +55,20 @@ class CallablePath(Path):
         q0 = self.evaluate(np.array([self.s_start]))[0]
         if q0.shape != (1, self.n):
             raise PathError("q", f"must return an array of shape (N, {self.n})", q0.shape)
+        delta = 1e-9 * (self.s_end - self.s_start)
+        for i, b in enumerate(bp):
+            left, right = self.evaluate(np.array([b - delta, b + delta]))[1]
+            if np.linalg.norm(right - left) > 1e-6 * max(
+                np.linalg.norm(left), np.linalg.norm(right)
+            ):
+                raise PathError(
+                    f"breakpoints[{i}]",
+                    f"is a corner of the path: q′ jumps from {np.round(left, 6).tolist()} to "
+                    f"{np.round(right, 6).tolist()}, so the motion would have to stop there; "
+                    "toptrack does not stop at corners yet — split the path at the corner",
+                    float(b),
+                    progress=float(b),
+                )
 
     def evaluate(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         ss = np.atleast_1d(np.asarray(s, dtype=float))

@@ -283,16 +283,10 @@ def solve_phase_plane(
         meet = CurveSet(backward)
         forward = [curve([s_start, sd_start], MAX, "initial state", meet)]
         forward += [curve(start_states(p)[1], MAX, f"{p.kind} switch point", meet) for p in points]
-        curves = backward + forward + bridges
-        failed = [c for c in curves if c.end == "failed"]
-        if failed:
-            c = failed[0]
-            return PhasePlaneResult(
-                "failed",
-                f"integration from the {c.label}: {c.end_detail}",
-                curves=curves,
-                location=float(c.end_y[0]),
-            )
+        # a curve whose integration fails (its right-hand side blows up next to a singular
+        # point, say) still bounds the optimum where it exists: only a gap in the envelope
+        # makes it matter, and then its reason is reported
+        curves = [c for c in backward + forward + bridges if c.steps()]
         result, gap = _assemble(limits, curves, s_start, s_end, sd_start, sd_end, rtol, at)
         result.switch_points = points
         if gap is None:
@@ -377,27 +371,28 @@ def _assemble(
     length = s_end - s_start
     pieces, gap = _envelope(curves, s_start, s_end, length)
     if gap is not None:
-        before = [
-            c for c in curves if abs(c.s_range()[1] - gap[0]) <= 1e-9 * length and c.direction > 0
+        ended = [
+            c
+            for c in curves
+            if abs(c.s_range()[1] - gap[0]) <= 1e-9 * length
+            or abs(c.s_range()[0] - gap[1]) <= 1e-9 * length
         ]
-        why = (
-            f" ({before[0].label}: {before[0].end_detail})"
-            if before and before[0].end_detail
-            else ""
+        reasons = "; ".join(f"{c.label}: {c.end_detail}" for c in ended if c.end_detail)
+        return (
+            PhasePlaneResult(
+                "failed",
+                f"no extremal curve covers {at(gap[0])} … {at(gap[1])} (no switch point found "
+                f"there){' — ' + reasons if reasons else ''}",
+                curves=curves,
+                location=gap[0],
+            ),
+            gap,
         )
-        return PhasePlaneResult(
-            "failed",
-            f"no switch point found after the boundary is reached at {at(gap[0])}{why}",
-            curves=curves,
-            location=gap[0],
-        ), gap
-    speed_scale = max(
-        max(
-            (float(np.nanmax(np.abs([st.y0[1] for st in c.steps()]))) for c in curves if c.steps()),
-            default=1.0,
-        ),
-        1e-300,
-    )
+    ends = [
+        float(curves[idx].velocity_at(np.array([x]))[0]) for idx, lo, hi in pieces for x in (lo, hi)
+    ]
+    finite = [abs(v) for v in ends if math.isfinite(v)]
+    speed_scale = max(max(finite, default=1.0), 1e-300)
     tol = 1e-6 * speed_scale
     # boundary states
     first, last = pieces[0], pieces[-1]

@@ -133,15 +133,19 @@ def _singular_points(
     h = 1e-5 * length
     for k in range(limits.m):
         a = co.a[:, k]
+        roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
         for i in np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]:
-            root = float(
-                brentq(
-                    lambda x, k=k: float(safe_evaluate(limits, np.array([x])).a[0, k]),
-                    grid[i],
-                    grid[i + 1],
-                    xtol=4 * _EPS * max(abs(grid[i]), length),
+            roots.append(
+                float(
+                    brentq(
+                        lambda x, k=k: float(safe_evaluate(limits, np.array([x])).a[0, k]),
+                        grid[i],
+                        grid[i + 1],
+                        xtol=4 * _EPS * max(abs(grid[i]), length),
+                    )
                 )
             )
+        for root in roots:
             if not s_start + 2 * h < root < s_end - 2 * h:
                 continue
             prof = boundary_profile(limits, np.array([root]))
