@@ -30,6 +30,21 @@ def test_double_integrator_at_every_scale(distance: float) -> None:
     assert sol.checks.simulation.final_position_error <= 1e-9 * distance
 
 
+@pytest.mark.parametrize("distance", [1e3, 1e9])
+def test_a_long_cruise_is_verified_in_local_time(distance: float) -> None:
+    """Trapezoid, closed form T = D/v + v/a: a motion of 2e9 s once failed verification, the
+    simulation's absolute clock having no room for its steps."""
+    from toptrack.limits import VelocityLimit
+
+    system = TensorSystem(["x"], [["2"]])
+    path = ImplicitPath(SymbolicEquations(["x"], [], None), [0.0], [distance])
+    limits = [ForceLimit([3.0]), VelocityLimit([0.5])]
+    sol = toptrack.solve(toptrack.Problem(system, path, limits))
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(distance / 0.5 + 0.5 / 1.5, rel=1e-12)
+    assert sol.checks.simulation.final_position_error <= 1e-9 * distance
+
+
 @pytest.mark.parametrize("scale", [1e-6, 1e6])
 def test_scaled_arm_has_the_same_minimum_time(scale: float, paper_solutions) -> None:  # type: ignore[no-untyped-def]
     params = {"m": 1.0, "l": scale}

@@ -186,8 +186,10 @@ def simulate(
     scale_v = max(scale_q / duration, float(np.max(np.abs(ends.qd))))
     atol = np.concatenate([np.full(n, rtol * scale_q), np.full(n, rtol * scale_v)])
 
-    def rhs(t: float, y: FloatArray) -> FloatArray:
-        motion = trajectory.evaluate(np.array([t]))
+    origin = 0.0  # each segment is integrated in its own clock (late, long motions)
+
+    def rhs(tau: float, y: FloatArray) -> FloatArray:
+        motion = trajectory.evaluate(np.array([origin + tau]))
         force = motion.force[0]
         if friction is not None:
             force = force - friction(y[n:], motion.qd[0])
@@ -200,9 +202,10 @@ def simulate(
     for seg in trajectory.time_law.segments:
         if seg.t_end <= seg.t_start:
             continue
+        origin = seg.t_start
         sol = solve_ivp(
             rhs,
-            (seg.t_start, seg.t_end),
+            (0.0, seg.t_end - seg.t_start),
             state,
             method="DOP853",
             rtol=rtol,
@@ -211,9 +214,9 @@ def simulate(
         )
         if not sol.success:
             return SimulationReport(math.inf, math.inf, math.inf, math.inf, rtol)
-        probe = np.linspace(seg.t_start, seg.t_end, 9)
+        probe = np.linspace(0.0, seg.t_end - seg.t_start, 9)
         ys = sol.sol(probe).T
-        planned = trajectory.evaluate(probe)
+        planned = trajectory.evaluate(origin + probe)
         max_dev = max(max_dev, float(np.max(np.linalg.norm(ys[:, :n] - planned.q, axis=1))))
         res = path.residual(ys[:, :n])
         if res.size:

@@ -61,7 +61,9 @@ class Arc:
     """Local time of the curve at ``s_lo``."""
     t_hi: float
     offset: float
-    """Global time = local time + offset."""
+    """Global time = local time + offset (to round-off of the local clock)."""
+    start: float = 0.0
+    """Global time at ``s_lo`` (exact: the sum of the preceding arcs' durations)."""
 
 
 @dataclass
@@ -439,6 +441,13 @@ def _assemble(
                 )
             if not stalled:
                 msg = f"the profile is discontinuous at {at(sa)} ({va:.6g} vs {vb:.6g})"
+                offset = max(abs(s_start), abs(s_end)) / length
+                if offset * _EPS > 1e-10:
+                    msg += (
+                        f"; the progress variable is offset by {offset:.3g} path lengths, so s "
+                        f"carries only about {offset * _EPS:.1g} relative precision: "
+                        "shift s (or the knots) closer to zero"
+                    )
                 return PhasePlaneResult("failed", msg, curves=curves, location=sa), None
             return PhasePlaneResult(
                 "infeasible", msg, curves=curves, location=s_x, limit=stall_name
@@ -449,7 +458,7 @@ def _assemble(
         c = curves[idx]
         t_lo = float(c.locate(np.array([lo]))[0][0])
         t_hi = float(c.locate(np.array([hi]))[0][0])
-        arcs.append(Arc(c, lo, hi, t_lo, t_hi, clock - t_lo))
+        arcs.append(Arc(c, lo, hi, t_lo, t_hi, clock - t_lo, clock))
         clock += t_hi - t_lo
     segments: list[Segment] = []
     for arc in arcs:
@@ -459,7 +468,8 @@ def _assemble(
                 hi_t = min(max(st.t0, st.t1), arc.t_hi)
                 # skip overlaps of round-off length (a piece boundary met by arc.t_lo)
                 if hi_t - lo_t > 16 * _EPS * max(abs(lo_t), abs(hi_t), clock):
-                    segments.append(Segment(st, lo_t, hi_t, arc.offset, piece.rhs, arc.curve.mode))
+                    start = arc.start + (lo_t - arc.t_lo)
+                    segments.append(Segment(st, lo_t, hi_t, start, piece.rhs, arc.curve.mode))
     result = PhasePlaneResult(
         "optimal",
         "the extremal curves form a continuous profile",

@@ -19,23 +19,26 @@ FloatArray = NDArray[np.float64]
 class Segment:
     """Part of one integration step, placed on the solution's time axis.
 
-    The step is evaluated in its own (local) time; global time is ``local + offset``.
+    The step is evaluated in its own (local) time; global time is
+    ``start + (local − local_lo)``, so a segment starts exactly where its predecessor ends
+    even when the curve's local clock reads large values (a long motion, a curve integrated
+    backward from the end).
     """
 
     step: Step
     local_lo: float
     local_hi: float
-    offset: float
+    start: float
     rhs: PhaseRhs
     mode: int
 
     @property
     def t_start(self) -> float:
-        return self.local_lo + self.offset
+        return self.start
 
     @property
     def t_end(self) -> float:
-        return self.local_hi + self.offset
+        return self.start + (self.local_hi - self.local_lo)
 
     @property
     def active(self) -> Active:
@@ -72,7 +75,7 @@ class TimeLaw:
         for i in np.unique(idx):
             mask = idx == i
             seg = self.segments[int(i)]
-            local = np.clip(tt[mask] - seg.offset, seg.local_lo, seg.local_hi)
+            local = np.clip(seg.local_lo + (tt[mask] - seg.start), seg.local_lo, seg.local_hi)
             y = seg.step(local).reshape(2, -1)
             s[mask], sd[mask] = seg.rhs.origin + y[0], y[1]
             co = seg.rhs.coefficients(y[0])
