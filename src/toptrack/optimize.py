@@ -8,9 +8,10 @@ from typing import Any
 
 from .errors import InputError
 from .integrate.rk import METHODS
+from .limits.base import ProjectedLimits
 from .problem import Problem
 from .solution import Solution
-from .solver.phase_plane import solve_phase_plane
+from .solver.phase_plane import concatenate, solve_phase_plane
 
 __all__ = ["solve"]
 
@@ -57,18 +58,25 @@ def solve(
     ):
         raise InputError("points_per_step", "must be a positive integer", points_per_step)
     start = time.perf_counter()
-    limits = problem.projected_limits()
     path = problem.path
-    result = solve_phase_plane(
-        limits,
-        path.s_start,
-        path.s_end,
-        sd_start=abs(float(problem.start_velocity)),
-        sd_end=abs(float(problem.end_velocity)),
-        method=method,
-        rtol=rtol,
-        where=lambda s: f"{path.progress_name} = {float(path.progress(s)):.10g}",
-    )
+    pieces = path.pieces()
+    stops = [float(x) for x in path.stops]
+    results = []
+    for k, piece in enumerate(pieces):
+        result = solve_phase_plane(
+            ProjectedLimits(problem.system, piece, problem.limits),
+            piece.s_start,
+            piece.s_end,
+            sd_start=abs(float(problem.start_velocity)) if k == 0 else 0.0,
+            sd_end=abs(float(problem.end_velocity)) if k == len(pieces) - 1 else 0.0,
+            method=method,
+            rtol=rtol,
+            where=lambda s: f"{path.progress_name} = {float(path.progress(s)):.10g}",
+        )
+        results.append(result)
+        if result.status != "optimal":
+            break
+    result = results[0] if len(results) == 1 else concatenate(results, stops)
     elapsed = time.perf_counter() - start
     options: dict[str, Any] = {"rtol": rtol, "method": method}
     solution = Solution(problem, result, options, elapsed)

@@ -72,6 +72,7 @@ class Problem:
                     value,
                 )
         _check_metric_along(self.system, self.path)
+        _check_position_limits(self.system, self.path)
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -119,3 +120,61 @@ def _check_metric_along(system: System, path: Path) -> None:
             options={"xatol": 1e-14 * (path.s_end - path.s_start)},
         )
         system.check_metric(path.evaluate(np.array([res.x]))[0])
+
+
+def _check_position_limits(system: System, path: Path) -> None:
+    """The path must stay inside the joint position limits (when the system has them).
+
+    Sampled at 1025 points; near each joint's extreme sample the extremum is refined by a
+    bounded scalar search, so an excursion between samples is found too.
+    """
+    limits = system.position_limits
+    if limits is None:
+        return
+    from scipy.optimize import minimize_scalar
+
+    from .errors import PathError
+
+    lower, upper = (np.asarray(x, dtype=float) for x in limits)
+    s = np.linspace(path.s_start, path.s_end, 1025)
+    q = path.evaluate(s)[0]
+    for j, name in enumerate(system.coordinates):
+        for bound, sign in ((upper[j], 1.0), (lower[j], -1.0)):
+            if not np.isfinite(bound):
+                continue
+            excess = sign * (q[:, j] - bound)
+            k = int(np.argmax(excess))
+            worst_s, worst = float(s[k]), float(excess[k])
+            if worst <= 0:
+                lo_s, hi_s = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
+                res = minimize_scalar(
+                    lambda x, j=j, sign=sign, bound=bound: (
+                        -sign * (float(path.evaluate(np.array([x]))[0][0, j]) - bound)
+                    ),
+                    bounds=(lo_s, hi_s),
+                    method="bounded",
+                    options={"xatol": 1e-12 * (path.s_end - path.s_start)},
+                )
+                worst_s, worst = float(res.x), -float(res.fun)
+            if worst > 1e-12 * max(1.0, abs(bound)):
+                out = np.nonzero(excess > 0)[0]
+                if out.size and out[0] > 0:  # where it first leaves: bisect the crossing
+                    a, b = float(s[out[0] - 1]), float(s[out[0]])
+                    for _ in range(60):
+                        mid = 0.5 * (a + b)
+                        qm = float(path.evaluate(np.array([mid]))[0][0, j])
+                        a, b = (mid, b) if sign * (qm - bound) <= 0 else (a, mid)
+                    worst_s = b
+                elif out.size:
+                    worst_s = float(s[0])
+                side = "upper" if sign > 0 else "lower"
+                value = float(path.evaluate(np.array([worst_s]))[0][0, j])
+                raise PathError(
+                    "path",
+                    f"leaves the {side} position limit of joint {name!r} ({bound:.6g}) at "
+                    f"{path.progress_name} = "
+                    f"{float(path.progress(worst_s)):.10g} (q = {value:.6g} there; "
+                    f"{'up to' if sign > 0 else 'down to'} {bound + sign * worst:.6g})",
+                    value,
+                    progress=float(path.progress(worst_s)),
+                )

@@ -73,6 +73,7 @@ class Trajectory:
         self.system = system
         self.path = path
         self.time_law = time_law
+        self._pieces = path.pieces() if len(path.stops) else []
 
     @property
     def duration(self) -> float:
@@ -86,7 +87,7 @@ class Trajectory:
         after = tt > self.duration
         sd = np.where(after, 0.0, sd)
         sdd = np.where(after, 0.0, sdd)
-        q, dq, ddq = self.path.evaluate(s)
+        q, dq, ddq = self._path_at(tt, s)
         qd = dq * sd[:, None]
         qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
         force = self.system.inverse_dynamics(q, qd, qdd)
@@ -95,6 +96,18 @@ class Trajectory:
         return Samples(
             tt, q, qd, qdd, force, s, sd, sdd, self.path.progress(s), tuple(self.system.coordinates)
         )
+
+    def _path_at(self, t: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``q, q′, q″`` at ``s(t)``; on a path with stops, from the piece the motion is on
+        at ``t`` (at a corner ``q′`` jumps, and ``s`` alone does not say which side)."""
+        if not self._pieces:
+            return self.path.evaluate(s)
+        idx = self.time_law.pieces(t)
+        q, dq, ddq = (np.empty((len(s), self.path.n)) for _ in range(3))
+        for k in np.unique(idx):
+            mask = idx == k
+            q[mask], dq[mask], ddq[mask] = self._pieces[int(k)].evaluate(s[mask])
+        return q, dq, ddq
 
     def sample(self, rate: float) -> Samples:
         """Samples at ``rate`` Hz: ``t_k = k / rate`` for ``k = 0 … ⌈t₁·rate⌉``.

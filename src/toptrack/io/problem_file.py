@@ -23,6 +23,7 @@ field.  Example (the seed paper's case a)::
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -41,10 +42,14 @@ SCHEMA: dict[str, Any] = {
     "system": (
         True,
         {
-            "coordinates": (True, None),
+            "coordinates": (False, None),
             "parameters": (False, None),
-            "mass_matrix": (True, None),
+            "mass_matrix": (False, None),
             "potential": (False, None),
+            "urdf": (False, None),
+            "robot": (False, None),
+            "locked_joints": (False, None),
+            "gravity": (False, None),
         },
     ),
     "path": (
@@ -57,6 +62,7 @@ SCHEMA: dict[str, Any] = {
             "endpoint_tolerance": (False, None),
             "waypoints": (False, None),
             "knots": (False, None),
+            "interpolation": (False, None),
             "start_velocity": (False, None),
             "end_velocity": (False, None),
         },
@@ -131,20 +137,40 @@ def problem_from_dict(data: Any, *, source: str = "") -> Problem:
 
     _check(data, SCHEMA, "")
     sysd = data["system"]
-    coords = _list(sysd, "coordinates", "system.coordinates")
-    params_raw = sysd.get("parameters") or {}
-    if not isinstance(params_raw, Mapping):
-        raise SchemaError("system.parameters", "must be a mapping name: value", params_raw)
-    matrix = _list(sysd, "mass_matrix", "system.mass_matrix")
-    try:
-        system = TensorSystem(coords, matrix, sysd.get("potential", 0) or 0, params_raw)
-    except InputError as exc:
-        raise exc.with_prefix("system.") from None
-    params = system.parameters
+    if sysd.get("urdf") is not None or sysd.get("robot") is not None:
+        system = _robot_system(sysd, source)
+        params_raw = sysd.get("parameters") or {}
+        if not isinstance(params_raw, Mapping):
+            raise SchemaError("system.parameters", "must be a mapping name: value", params_raw)
+        params = {
+            str(k): evaluate_number(v, f"system.parameters.{k}", {}) for k, v in params_raw.items()
+        }
+    else:
+        for key in ("locked_joints", "gravity"):
+            if sysd.get(key) is not None:
+                raise SchemaError(f"system.{key}", "is only used with urdf: or robot:", sysd[key])
+        for key in ("coordinates", "mass_matrix"):
+            if sysd.get(key) is None:
+                raise SchemaError(
+                    f"system.{key}",
+                    "missing required field (or give urdf: PATH or robot: NAME)",
+                    None,
+                    show_value=False,
+                )
+        coords = _list(sysd, "coordinates", "system.coordinates")
+        params_raw = sysd.get("parameters") or {}
+        if not isinstance(params_raw, Mapping):
+            raise SchemaError("system.parameters", "must be a mapping name: value", params_raw)
+        matrix = _list(sysd, "mass_matrix", "system.mass_matrix")
+        try:
+            system = TensorSystem(coords, matrix, sysd.get("potential", 0) or 0, params_raw)
+        except InputError as exc:
+            raise exc.with_prefix("system.") from None
+        params = system.parameters
 
     pathd = data["path"]
     path = _path(pathd, system, params)
-    limits = _limits(data["limits"], params)
+    limits = _limits(data["limits"], params, system)
     solver = data.get("solver") or {}
     metadata: dict[str, object] = {"source": source}
     if solver.get("rtol") is not None:
@@ -174,8 +200,43 @@ def problem_from_dict(data: Any, *, source: str = "") -> Problem:
         raise exc.with_prefix("system.") from None
 
 
+def _robot_system(sysd: Mapping[str, Any], source: str) -> Any:
+    """``system: {urdf: PATH}`` or ``{robot: NAME}`` (Pinocchio)."""
+    from ..system.urdf import UrdfSystem
+
+    if sysd.get("urdf") is not None and sysd.get("robot") is not None:
+        raise SchemaError("system.robot", "give either urdf: or robot:, not both", sysd["robot"])
+    for key in ("coordinates", "mass_matrix", "potential"):
+        if sysd.get(key) is not None:
+            raise SchemaError(
+                f"system.{key}", "is not used with urdf: or robot: (the model gives it)", sysd[key]
+            )
+    locked = sysd.get("locked_joints")
+    if locked is not None and not isinstance(locked, list | Mapping):
+        raise SchemaError(
+            "system.locked_joints", "must be a list of joint names or name: value", locked
+        )
+    if isinstance(locked, Mapping):
+        locked = {
+            str(k): evaluate_number(v, f"system.locked_joints.{k}", {}) for k, v in locked.items()
+        }
+    gravity = (
+        (0.0, 0.0, -9.81)
+        if sysd.get("gravity") is None
+        else _numbers(sysd["gravity"], "system.gravity", {})
+    )
+    if sysd.get("robot") is not None:
+        return UrdfSystem.from_robot(sysd["robot"], locked_joints=locked, gravity=gravity)
+    urdf = sysd["urdf"]
+    if not isinstance(urdf, str):
+        raise SchemaError("system.urdf", "must be a file path", urdf)
+    base = os.path.dirname(os.path.abspath(source)) if source else os.getcwd()
+    full = urdf if os.path.isabs(urdf) else os.path.join(base, urdf)
+    return UrdfSystem(full, locked_joints=locked or (), gravity=gravity)
+
+
 def _path(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) -> Any:
-    from ..path.explicit import SplinePath
+    from ..path.explicit import INTERPOLATIONS, LinearPath, SplinePath
     from ..path.implicit import EndPoint, ImplicitPath, SymbolicEquations
 
     implicit = [
@@ -196,9 +257,19 @@ def _path(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) ->
         knots = (
             None if pathd.get("knots") is None else _numbers(pathd["knots"], "path.knots", params)
         )
-        return SplinePath(waypoints, knots, system.coordinates, field="path.waypoints")
-    if pathd.get("knots") is not None:
-        raise SchemaError("path.knots", "is only used with waypoints", pathd["knots"])
+        kind = pathd.get("interpolation") or "cubic"
+        if kind not in INTERPOLATIONS:
+            raise SchemaError(
+                "path.interpolation", f"must be one of {', '.join(INTERPOLATIONS)}", kind
+            )
+        if kind == "linear":
+            return LinearPath(waypoints, knots, system.coordinates, field="path.waypoints")
+        return SplinePath(
+            waypoints, knots, system.coordinates, interpolation=kind, field="path.waypoints"
+        )
+    for key in ("knots", "interpolation"):
+        if pathd.get(key) is not None:
+            raise SchemaError(f"path.{key}", "is only used with waypoints", pathd[key])
     for key in ("constraints", "start", "end"):
         if pathd.get(key) is None:
             raise SchemaError(
@@ -240,13 +311,39 @@ def _path(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) ->
         raise exc.with_prefix("path.") from None
 
 
-def _limits(limd: Mapping[str, Any], params: Mapping[str, float]) -> list[Any]:
+def _from_model(system: Any, key: str) -> list[float]:
+    """``torque: urdf`` / ``velocity: urdf``: the model's effort or velocity limits."""
+    field = f"limits.{key}"
+    attr = "velocity_limits" if key == "velocity" else "effort_limits"
+    if not hasattr(system, attr):
+        raise SchemaError(
+            field, "'urdf' takes the limits from a URDF model (system: urdf/robot)", "urdf"
+        )
+    values = getattr(system, attr)
+    for name, v in zip(system.coordinates, values, strict=True):
+        if not (math.isfinite(v) and v > 0):
+            what = "velocity" if key == "velocity" else "effort"
+            raise SchemaError(
+                field,
+                f"the URDF gives joint {name!r} no {what} limit ({v:g}): give the limits as a list",
+                "urdf",
+            )
+    return [float(v) for v in values]
+
+
+def _limits(limd: Mapping[str, Any], params: Mapping[str, float], system: Any) -> list[Any]:
     from ..limits.force import ForceLimit, LinearForceLimit
     from ..limits.kinematic import AccelerationLimit, VelocityLimit
 
     def vector(key: str) -> list[float] | None:
         if limd.get(key) is None:
             return None
+        if limd[key] == "urdf":
+            if key not in ("force", "torque", "velocity"):
+                raise SchemaError(
+                    f"limits.{key}", "'urdf' is only for force/torque and velocity", "urdf"
+                )
+            return _from_model(system, key)
         return _numbers(limd[key], f"limits.{key}", params, allow_infinite=True)
 
     if limd.get("force") is not None and limd.get("torque") is not None:

@@ -56,6 +56,17 @@ class Path(ABC):
         return np.zeros(0)
 
     @property
+    def stops(self) -> FloatArray:
+        """Interior parameters where the motion must come to rest (corners, where ``q′``
+        jumps): the solver solves the pieces between them separately.  Empty by default."""
+        return np.zeros(0)
+
+    def pieces(self) -> list[Path]:
+        """The path split at its :attr:`stops`: smooth paths whose ``q′`` at each end is the
+        one-sided derivative of that side (just ``[self]`` without stops)."""
+        return [self]
+
+    @property
     def q_start(self) -> FloatArray:
         return np.asarray(self.evaluate(np.array([self.s_start]))[0][0], dtype=float)
 

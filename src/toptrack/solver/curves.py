@@ -92,14 +92,26 @@ class PhaseRhs:
     error control and event tests see the motion's own scale, not the offset of ``s``.
     """
 
-    def __init__(self, limits: ProjectedLimits, active: Active, origin: float):
+    def __init__(
+        self,
+        limits: ProjectedLimits,
+        active: Active,
+        origin: float,
+        window: tuple[float, float] | None = None,
+    ):
         self.limits = limits
         self.active = active
         self.origin = origin
         self.n_evals = 0
+        self.window = window
+        """Stretch between two breakpoints the curve is on: evaluations are clamped just
+        inside it, so a stage at a knot sees this side's coefficients (``q″`` may jump)."""
 
     def coefficients(self, sigma: FloatArray) -> Coefficients:
-        return safe_evaluate(self.limits, self.origin + sigma)
+        s = self.origin + np.asarray(sigma, dtype=float)
+        if self.window is not None:
+            s = np.clip(s, self.window[0], self.window[1])
+        return safe_evaluate(self.limits, s)
 
     def acceleration(self, co: Coefficients, sd: FloatArray) -> FloatArray:
         k = self.active.row
@@ -107,7 +119,8 @@ class PhaseRhs:
             out: FloatArray = -co.ed[:, k] * sd * sd / co.e[:, k]
             return out
         bound = co.hi[:, k] if self.active.side > 0 else co.lo[:, k]
-        out = (bound - co.b[:, k] * sd * sd - co.d[:, k] * sd - co.c[:, k]) / co.a[:, k]
+        with np.errstate(over="ignore", invalid="ignore"):  # trial stages far off the MVC
+            out = (bound - co.b[:, k] * sd * sd - co.d[:, k] * sd - co.c[:, k]) / co.a[:, k]
         return out
 
     def __call__(self, t: Any, y: FloatArray) -> FloatArray:
@@ -588,7 +601,7 @@ def integrate_curve(
         return finish("infeasible", t, y, reason)
     zero_pieces = 0
     while True:
-        rhs = PhaseRhs(limits, active, origin)
+        rhs = PhaseRhs(limits, active, origin, _window(bps, origin + float(y[0]), direction))
         piece = Piece(active, rhs)
         pieces.append(piece)
         if len(pieces) > max_pieces:
@@ -649,6 +662,20 @@ def integrate_curve(
                 if spec.kind in ("row", "vrow")
                 else None,
             )
+
+
+def _window(bps: FloatArray, s_now: float, direction: int) -> tuple[float, float] | None:
+    """``[left, right]`` just inside the breakpoints around ``s_now`` (on the side the curve
+    moves into when it sits on one)."""
+    if bps.size == 0:
+        return None
+    if direction > 0:
+        left, right = bps[bps <= s_now], bps[bps > s_now]
+    else:
+        left, right = bps[bps < s_now], bps[bps >= s_now]
+    lo = float(np.nextafter(left[-1], np.inf)) if left.size else -np.inf
+    hi = float(np.nextafter(right[0], -np.inf)) if right.size else np.inf
+    return lo, hi
 
 
 def _classify(

@@ -23,6 +23,7 @@ result says so (``status: failed``) rather than returning a wrong motion.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable
@@ -556,3 +557,43 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
         out.append((t, left.s_hi, kind, detail))
     out.sort(key=lambda e: e[0])
     return out
+
+
+def concatenate(results: list[PhasePlaneResult], stops: list[float]) -> PhasePlaneResult:
+    """Join rest-to-rest solutions of consecutive pieces of a path that stops at ``stops``
+    (the parameters between the pieces): the first piece that is not optimal decides the
+    outcome; otherwise the time laws are chained, each piece starting when the previous one
+    has come to rest."""
+    for r in results:
+        if r.status != "optimal":
+            return r
+    clock = 0.0
+    curves: list[Curve] = []
+    arcs: list[Arc] = []
+    segments: list[Segment] = []
+    switch_points: list[SwitchPoint] = []
+    events: list[tuple[float, float, str, str]] = []
+    for k, r in enumerate(results):
+        assert r.time_law is not None
+        if k > 0:
+            events.append((clock, stops[k - 1], "stop", "corner of the path: the motion rests"))
+        curves.extend(r.curves)
+        switch_points.extend(r.switch_points)
+        arcs.extend(
+            dataclasses.replace(a, offset=a.offset + clock, start=a.start + clock) for a in r.arcs
+        )
+        segments.extend(
+            dataclasses.replace(sg, start=sg.start + clock, piece=k) for sg in r.time_law.segments
+        )
+        events.extend((t + clock, s, kind, detail) for t, s, kind, detail in r.events)
+        clock += r.time_law.duration
+    return PhasePlaneResult(
+        "optimal",
+        f"the extremal curves form a continuous profile on each of {len(results)} pieces "
+        "(the motion rests at the corners between them)",
+        curves=curves,
+        arcs=arcs,
+        time_law=TimeLaw(segments),
+        switch_points=switch_points,
+        events=events,
+    )

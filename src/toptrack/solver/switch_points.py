@@ -205,6 +205,10 @@ def find_switch_points(
             return
         acc, vel, _, _ = _mvc_at(limits, s)
         value = min(acc, vel)
+        if kind == "breakpoint":  # the MVC may jump: the lower of its one-sided values
+            for side in (np.nextafter(s, -np.inf), np.nextafter(s, np.inf)):
+                acc, vel, _, _ = _mvc_at(limits, float(side))
+                value = min(value, acc, vel)
         if np.isfinite(value) and value > 0:
             out.append(SwitchPoint(s, value, kind, detail))
 
@@ -213,6 +217,8 @@ def find_switch_points(
     inner = (grid > s_start + h) & (grid < s_end - h)
     g = np.full(grid.shape, np.nan)
     g[inner] = _tangent_function(limits, grid[inner], h)
+    for bp in limits.breakpoints:  # a stencil across a knot sees the MVC's jump, not a slope
+        g[np.abs(grid - bp) <= 1.5 * h] = np.nan
     for i in range(len(grid) - 1):
         same = (prof.pair[i] == prof.pair[i + 1]).all()
         if not (acc_binding[i] and acc_binding[i + 1] and same):

@@ -31,6 +31,8 @@ class Segment:
     start: float
     rhs: PhaseRhs
     mode: int
+    piece: int = 0
+    """Index of the path piece (between stops) the segment moves on."""
 
     @property
     def t_start(self) -> float:
@@ -65,6 +67,11 @@ class TimeLaw:
         idx = np.searchsorted(self._starts, tt, side="right") - 1
         return np.clip(idx, 0, len(self.segments) - 1)
 
+    def pieces(self, t: ArrayLike) -> NDArray[np.int64]:
+        """Index of the path piece (between stops) at times ``t``."""
+        tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        return np.array([self.segments[int(i)].piece for i in self.segment_index(tt)], dtype=int)
+
     def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(s, ṡ, s̈)`` at times ``t`` (clipped to ``[0, duration]``)."""
         tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
@@ -77,7 +84,12 @@ class TimeLaw:
             seg = self.segments[int(i)]
             local = np.clip(seg.local_lo + (tt[mask] - seg.start), seg.local_lo, seg.local_hi)
             y = seg.step(local).reshape(2, -1)
-            s[mask], sd[mask] = seg.rhs.origin + y[0], y[1]
+            # clamped just inside the segment's stretch between knots (≤ 1 ulp), so that the
+            # path is evaluated on the same side of a knot as the segment's coefficients
+            window = seg.rhs.window
+            s_seg = seg.rhs.origin + y[0]
+            s[mask] = s_seg if window is None else np.clip(s_seg, window[0], window[1])
+            sd[mask] = y[1]
             co = seg.rhs.coefficients(y[0])
             sdd[mask] = seg.rhs.acceleration(co, y[1])
         return s, sd, sdd

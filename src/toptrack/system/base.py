@@ -38,6 +38,11 @@ class System(ABC):
         """Number of generalized coordinates."""
         return len(self.coordinates)
 
+    @property
+    def position_limits(self) -> tuple[FloatArray, FloatArray] | None:
+        """Joint position limits ``(lower, upper)`` (rad or m; ±inf where none), or ``None``."""
+        return None
+
     @abstractmethod
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
         """``M(q)``, shape ``(..., n, n)`` (kg, kg m, kg m² by coordinate units)."""

@@ -1,0 +1,128 @@
+"""Joint-space paths of issue 4: piecewise-linear waypoints (stopped at every corner) and the
+shape-preserving PCHIP spline.
+
+Expected values:
+* a point mass under box acceleration limits a_i on a straight segment of joint-space length L
+  and unit direction d moves rest to rest in 2√(L / a_eff), a_eff = min_i a_i / |d_i|
+  (bang-bang), so a polyline takes the sum over its segments;
+* PCHIP: the fine-grid reference (tests/reference/fine_grid.py) on rows taken from scipy's
+  ``PchipInterpolator`` directly.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import PchipInterpolator
+
+import toptrack
+from reference.fine_grid import extrapolated_time
+from toptrack.errors import PathError
+from toptrack.io.problem_file import loads
+from toptrack.limits import AccelerationLimit, VelocityLimit
+from toptrack.path.explicit import LinearPath, SplinePath
+from toptrack.system.tensor import TensorSystem
+
+POINT_MASS = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
+POLYLINE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [0.0, 2.0], [0.5, 1.0]])
+ACC = np.array([1.0, 2.0])
+
+
+def bang_bang_time(waypoints: np.ndarray, acc: np.ndarray) -> float:
+    total = 0.0
+    for w0, w1 in itertools.pairwise(waypoints):
+        d = w1 - w0
+        length = float(np.linalg.norm(d))
+        unit = np.abs(d) / length
+        a_eff = min(a / u for a, u in zip(acc, unit, strict=True) if u > 0)
+        total += 2 * math.sqrt(length / a_eff)
+    return total
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def test_a_polyline_stops_at_every_corner_in_the_closed_form_time() -> None:
+    path = LinearPath(POLYLINE, coordinates=POINT_MASS.coordinates)
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [AccelerationLimit(ACC)]))
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(bang_bang_time(POLYLINE, ACC), rel=1e-12)
+    stops = [e for e in sol.events if e.kind == "stop"]
+    assert [e.s for e in stops] == pytest.approx(path.stops.tolist(), abs=1e-15)
+    assert sol.checks.passed
+    assert max(sol.checks.relative_violations.values()) <= 1e-12
+
+
+def test_no_spike_at_a_corner() -> None:
+    """Right at and around each stop, q̇ → 0 and q̈ stays inside the box: each side uses its
+    own segment's direction, never the other one's."""
+    path = LinearPath(POLYLINE, coordinates=POINT_MASS.coordinates)
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [AccelerationLimit(ACC)]))
+    for e in (e for e in sol.events if e.kind == "stop"):
+        offsets = np.array([-1e-3, -1e-7, -1e-10, -1e-13, 0.0, 1e-13, 1e-10, 1e-7, 1e-3])
+        m = sol.evaluate(e.t + offsets)
+        assert np.all(np.abs(m.qdd) <= ACC * (1 + 1e-12))
+        assert np.allclose(m.qd[4], 0.0, atol=1e-14)
+        k = int(np.searchsorted(path.knots, e.s))  # corner between segments k-1 and k
+        before, after = POLYLINE[k] - POLYLINE[k - 1], POLYLINE[k + 1] - POLYLINE[k]
+        for i in range(4):  # on the way in: along the segment before the corner
+            assert abs(cross(m.qdd[i], before)) <= 1e-12 * np.linalg.norm(m.qdd[i]) * 10
+        for i in range(4, 9):  # from the corner on: along the segment after it
+            assert abs(cross(m.qdd[i], after)) <= 1e-12 * np.linalg.norm(m.qdd[i]) * 10
+
+
+def test_polyline_with_start_and_end_velocity_and_a_velocity_limit() -> None:
+    """Velocity cap 0.5 on each joint: the first segment (1 along x, a = 1) from ṡ-rest
+    would take 2 s; the cap makes it a trapezoid T = L/v + v/a = 2.5 s."""
+    wp = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    path = LinearPath(wp, knots=[0.0, 1.0, 2.0], coordinates=POINT_MASS.coordinates)
+    limits = [AccelerationLimit([1.0, 1.0]), VelocityLimit([0.5, 0.5])]
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, limits))
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(2 * (1 / 0.5 + 0.5 / 1.0), rel=1e-12)
+
+
+def test_repeated_polyline_waypoint_is_an_error() -> None:
+    with pytest.raises(PathError) as info:
+        LinearPath([[0, 0], [1, 1], [1, 1], [2, 0]])
+    assert info.value.field == "waypoints[2]"
+
+
+def test_pchip_never_overshoots_and_matches_the_fine_grid_reference() -> None:
+    wp = np.array([[0.0, 0.0], [1.0, 0.2], [1.1, 1.0], [1.15, 2.0], [2.0, 2.1]])
+    knots = np.linspace(0, 1, 5)
+    path = SplinePath(wp, interpolation="pchip", coordinates=POINT_MASS.coordinates)
+    s = np.linspace(0, 1, 4001)
+    q = path.evaluate(s)[0]
+    assert np.all(np.diff(q, axis=0) >= -1e-15)  # monotone data, monotone path: no overshoot
+    cubic = SplinePath(wp).evaluate(s)[0]
+    assert np.any(np.diff(cubic, axis=0) < -1e-4)  # (the cubic spline does overshoot here)
+    ref = PchipInterpolator(knots, wp)
+    d1, d2 = ref.derivative(1), ref.derivative(2)
+
+    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return d1(x), d2(x), np.zeros((len(x), 2))
+
+    value, err = extrapolated_time(rows, -ACC, ACC, 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [AccelerationLimit(ACC)]))
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)
+    assert max(sol.checks.relative_violations.values()) <= 1e-9
+
+
+def test_yaml_interpolation_choices() -> None:
+    base = (
+        "system: {coordinates: [x, y], mass_matrix: [[1, 0], [0, 1]]}\n"
+        "path: {waypoints: [[0, 0], [1, 0], [1, 2], [0, 2], [0.5, 1]]%s}\n"
+        "limits: {acceleration: [1, 2]}\n"
+    )
+    sol = toptrack.solve(loads(base % ", interpolation: linear"))
+    assert sol.duration == pytest.approx(bang_bang_time(POLYLINE, ACC), rel=1e-12)
+    assert isinstance(loads(base % ", interpolation: pchip").path, SplinePath)
+    with pytest.raises(ValueError) as info:
+        loads(base % ", interpolation: akima")
+    assert getattr(info.value, "field", "") == "path.interpolation"

@@ -1,0 +1,68 @@
+"""Real robots against toppra (issue 4): seeded random 5-waypoint cubic splines for the UR5 and
+the Panda (Pinocchio models from example-robot-data), torque + velocity limits from the URDF
+and joint acceleration limits (Panda: Franka's datasheet; UR5: 8 rad/s² on the three big
+joints, 12 on the wrist — UR publishes none).
+
+As in tests/test_toppra_crosscheck.py, ``toppra(2500) − toppra(5000)`` estimates toppra's
+first-order discretization error; required: toptrack succeeds, its time is ≤ toppra's at 5,000
+points and within that error of it, no limit is violated on a dense resampling, and the ABA
+forward simulation with the computed torques tracks the path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import toptrack
+from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
+from toptrack.path.explicit import SplinePath
+
+pytest.importorskip("pinocchio")
+pytest.importorskip("toppra")
+
+from test_toppra_crosscheck import toppra_duration
+from toptrack.system.urdf import UrdfSystem
+
+ROBOTS = {
+    "ur5": (np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0]), np.array([8, 8, 8, 12, 12, 12.0])),
+    "panda": (
+        np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
+        np.array([15, 7.5, 10, 12.5, 15, 20, 20.0]),
+    ),
+}
+CASES = [("ur5", 0), ("ur5", 1), ("panda", 0), ("panda", 1)]
+
+
+def random_waypoints(system: UrdfSystem, home: np.ndarray, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo, hi = system.position_limits  # type: ignore[misc]
+    wp = home + np.vstack(
+        [np.zeros(len(home)), np.cumsum(rng.uniform(-0.4, 0.4, (4, len(home))), 0)]
+    )
+    return np.clip(wp, lo + 0.2, hi - 0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("robot", "seed"), CASES, ids=[f"{r}-seed{s}" for r, s in CASES])
+def test_robot_splines_against_toppra(robot: str, seed: int) -> None:
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    waypoints = random_waypoints(system, home, seed)
+    lim = {"torque": system.effort_limits, "velocity": system.velocity_limits, "acceleration": acc}
+    t5000 = toppra_duration(system, lim, waypoints, 5000)
+    t2500 = toppra_duration(system, lim, waypoints, 2500)
+    assert t5000 is not None and t2500 is not None
+    problem = toptrack.Problem(
+        system,
+        SplinePath(waypoints, coordinates=system.coordinates),
+        [ForceLimit(lim["torque"]), VelocityLimit(lim["velocity"]), AccelerationLimit(acc)],
+    )
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert sol.duration <= t5000
+    assert t5000 - sol.duration <= 2 * abs(t2500 - t5000) + 1e-9 * t5000
+    for kind, value in sol.checks.relative_violations.items():
+        assert value <= 1e-9, (kind, value)
+    assert sol.checks.simulation.max_deviation <= 1e-6
+    assert sol.checks.passed

@@ -1,0 +1,217 @@
+"""URDF robots through Pinocchio (issue 4).
+
+Expected values:
+* the planar two-link URDF in ``tests/data`` (point masses of 1 kg at the ends of 1 m links)
+  has the closed-form dynamics of the seed paper's arm, ``M = [[3 + 2 cos q2, 1 + cos q2],
+  [1 + cos q2, 1]]`` (textbook two-link formulas with ``lc = l``, ``I = 0``), and, with the
+  paper's path and its torque bounds 3 and 2 N m (the URDF's effort limits), the paper's
+  case (a) minimum time from the independent reference ``tests/reference/two_link_line.py``
+  (closed-form IK path, textbook dynamics, scipy DOP853);
+* gravity: ``g = m g_y (2 cos q1 + cos(q1 + q2)), m g_y cos(q1 + q2)`` for gravity along −y;
+* shipped robots: joint counts and limits as printed in their URDF files.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path as FilePath
+
+import numpy as np
+import pytest
+
+import toptrack
+from toptrack.errors import PathError, SchemaError
+from toptrack.io.problem_file import loads
+
+pin = pytest.importorskip("pinocchio")
+
+from toptrack.system.robots import ROBOTS  # noqa: E402
+from toptrack.system.urdf import UrdfSystem  # noqa: E402
+
+DATA = FilePath(__file__).parent / "data"
+PLANAR = DATA / "planar_2r.urdf"
+
+
+def closed_form(q: np.ndarray, v: np.ndarray, gy: float) -> tuple[np.ndarray, ...]:
+    c2, s2 = math.cos(q[1]), math.sin(q[1])
+    m = np.array([[3 + 2 * c2, 1 + c2], [1 + c2, 1.0]])
+    h = np.array([-s2 * (2 * v[0] * v[1] + v[1] ** 2), s2 * v[0] ** 2])
+    c12 = math.cos(q[0] + q[1])
+    g = gy * np.array([2 * math.cos(q[0]) + c12, c12])
+    return m, h, g
+
+
+def test_planar_urdf_matches_the_closed_form_two_link_dynamics() -> None:
+    system = UrdfSystem(PLANAR, gravity=(0.0, -9.81, 0.0))
+    assert system.coordinates == ("q1", "q2")
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, v, a = rng.uniform(-3, 3, (3, 2))
+        m, h, g = closed_form(q, v, 9.81)
+        assert np.allclose(system.mass_matrix(q), m, atol=1e-13)
+        assert np.allclose(system.velocity_term(q, v), h, atol=1e-12)
+        assert np.allclose(system.gravity(q), g, atol=1e-12)
+        tau = m @ a + h + g
+        assert np.allclose(system.inverse_dynamics(q, v, a), tau, atol=1e-12)
+        assert np.allclose(system.forward_dynamics(q, v, tau), a, atol=1e-11)
+        qq, dq, ddq = rng.uniform(-2, 2, (3, 4, 2))
+        ca, cb, cc = system.path_coefficients(qq, dq, ddq)
+        for k in range(4):
+            mk, hk, gk = closed_form(qq[k], dq[k], 9.81)
+            assert np.allclose(ca[k], mk @ dq[k], atol=1e-12)
+            assert np.allclose(cb[k], mk @ ddq[k] + hk, atol=1e-12)
+            assert np.allclose(cc[k], gk, atol=1e-12)
+
+
+PAPER_A_FROM_URDF = f"""
+system:
+  urdf: {PLANAR}
+path:
+  constraints: ["cos(q1) + cos(q1 + q2) + sin(q1) + sin(q1 + q2) - 2"]
+  progress: "q1"
+  start: {{q: ["15.8279*pi/180", "86.4167*pi/180"]}}
+  end: {{q: ["33.8038*pi/180", "75.5225*pi/180"]}}
+limits:
+  torque: urdf
+"""
+
+
+def test_the_seed_papers_case_a_through_a_urdf_model(paper_problems) -> None:  # type: ignore[no-untyped-def]
+    from reference.two_link_line import phase_plane_min_time
+    from toptrack.limits import ForceLimit
+
+    system = UrdfSystem(PLANAR)
+    # gravity along −z is normal to the arm's plane: no gravity torque, as in the paper
+    assert np.allclose(system.gravity(np.array([0.3, 1.2])), 0.0, atol=1e-15)
+    problem = toptrack.Problem(system, paper_problems["a"].path, [ForceLimit(system.effort_limits)])
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(phase_plane_min_time(3.0, 2.0)[0], rel=1e-9)
+    assert sol.checks.passed
+    assert sol.checks.simulation.max_deviation < 1e-9  # ABA forward simulation
+
+
+def test_urdf_in_yaml_gives_the_symbolic_models_answer() -> None:
+    """The same YAML path with the paper's symbolic mass matrix (examples/paper_case_a.yaml)
+    and with the URDF (``torque: urdf`` = 3, 2 N m): the same minimum time."""
+    from toptrack.io.problem_file import load
+
+    symbolic = toptrack.solve(load(FilePath(__file__).parents[1] / "examples/paper_case_a.yaml"))
+    sol = toptrack.solve(loads(PAPER_A_FROM_URDF))
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(symbolic.duration, rel=1e-11)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_every_shipped_robot_loads_offline(name: str) -> None:
+    system = UrdfSystem.from_robot(name)
+    entry = ROBOTS[name]
+    assert system.n == system.model.nv >= 2
+    assert set(system.locked_joints) == set(entry.locked)
+    q = pin.neutral(system.model)[: system.n] if system.model.nq == system.n else None
+    if q is not None:
+        system.check_metric(q + 0.1)
+    if entry.tool_frame:
+        assert system.model.existFrame(entry.tool_frame)
+
+
+def test_shipped_limits_are_the_urdf_values() -> None:
+    ur5 = UrdfSystem.from_robot("ur5")  # ur5_robot.urdf: effort 150/150/150/28/28/28
+    assert ur5.effort_limits.tolist() == [150, 150, 150, 28, 28, 28]
+    assert ur5.velocity_limits.tolist() == [3.15, 3.15, 3.15, 3.2, 3.2, 3.2]
+    panda = UrdfSystem.from_robot("panda")  # fingers locked: 7 joints
+    assert panda.n == 7
+    assert panda.effort_limits.tolist() == [87, 87, 87, 87, 12, 12, 12]
+    lo, hi = panda.position_limits  # type: ignore[misc]
+    assert lo[3] == pytest.approx(-3.0718) and hi[3] == pytest.approx(-0.0698)
+
+
+def test_locked_joints_with_values_and_gravity_direction() -> None:
+    system = UrdfSystem(PLANAR, locked_joints={"q2": 0.5}, gravity=(0.0, -9.81, 0.0))
+    assert system.coordinates == ("q1",)
+    # one link of two point masses, the second at angle q1 + 0.5
+    q1 = 0.2
+    expected_m = 1.0 + (1 + math.cos(0.5)) ** 2 + math.sin(0.5) ** 2
+    assert system.mass_matrix(np.array([q1]))[0, 0] == pytest.approx(expected_m, rel=1e-13)
+    g = 9.81 * (2 * math.cos(q1) + math.cos(q1 + 0.5))
+    assert system.gravity(np.array([q1]))[0] == pytest.approx(g, rel=1e-13)
+
+
+YAML_ROBOT = """
+system: {{robot: {robot}{extra}}}
+path:
+  waypoints: {waypoints}
+limits:
+  {limits}
+"""
+
+
+def robot_yaml(robot: str, waypoints: str, limits: str, extra: str = "") -> str:
+    return YAML_ROBOT.format(robot=robot, waypoints=waypoints, limits=limits, extra=extra)
+
+
+@pytest.mark.parametrize(
+    ("text", "field", "words"),
+    [
+        (robot_yaml("ur6", "[[0,0],[1,1]]", "torque: urdf"), "system.robot", "unknown robot"),
+        (
+            robot_yaml("ur5", "[[0,0],[1,1]]", "torque: urdf", ", locked_joints: [elbow]"),
+            "system.locked_joints",
+            "unknown joint 'elbow'",
+        ),
+        (
+            robot_yaml("double_pendulum", "[[0,0],[1,1]]", "torque: urdf"),
+            "limits.torque",
+            "joint 'joint1' no effort limit",
+        ),
+        (
+            robot_yaml("double_pendulum", "[[0,0],[1,1]]", "acceleration: urdf"),
+            "limits.acceleration",
+            "only for force/torque and velocity",
+        ),
+        (
+            robot_yaml("ur5", "[[0,0],[1,1]]", "torque: urdf", ", mass_matrix: [[1]]"),
+            "system.mass_matrix",
+            "not used with urdf",
+        ),
+        (
+            "system: {urdf: /nonexistent.urdf}\npath: {waypoints: [[0],[1]]}\n"
+            "limits: {torque: [1]}",
+            "system.urdf",
+            "no such URDF file",
+        ),
+        (
+            "system: {coordinates: [x], mass_matrix: [[1]], gravity: [0, 0, 1]}\n"
+            "path: {waypoints: [[0],[1]]}\nlimits: {torque: [1]}",
+            "system.gravity",
+            "only used with urdf",
+        ),
+        (
+            "system: {coordinates: [x], mass_matrix: [[1]]}\n"
+            "path: {waypoints: [[0],[1]]}\nlimits: {torque: urdf}",
+            "limits.torque",
+            "URDF model",
+        ),
+    ],
+)
+def test_robot_input_errors_name_the_field(text: str, field: str, words: str) -> None:
+    with pytest.raises(SchemaError) as info:
+        loads(text)
+    assert info.value.field == field
+    assert words in str(info.value)
+
+
+def test_a_path_leaving_a_joint_limit_is_an_error_naming_joint_and_s() -> None:
+    # ur5_limited: elbow_joint within ±π; a straight line from 2.8 to 3.4 rad leaves it where
+    # q = π, at s = (π − 2.8) / 0.6 (closed form for the linear path)
+    text = robot_yaml(
+        "ur5_limited",
+        "[[0, -1, 2.8, 0, 0, 0], [0, -1, 3.4, 0, 0, 0]]",
+        "torque: urdf",
+        "",
+    ).replace("waypoints:", "interpolation: linear\n  waypoints:")
+    with pytest.raises(PathError) as info:
+        loads(text)
+    msg = str(info.value)
+    assert "'elbow_joint'" in msg and "upper position limit" in msg
+    assert info.value.progress == pytest.approx((math.pi - 2.8) / 0.6, abs=1e-9)
