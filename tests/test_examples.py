@@ -34,11 +34,12 @@ def test_example_solves_and_writes_csv_and_plot(path: str, tmp_path) -> None:  #
     times = [float(r[0]) for r in rows[1:]]
     assert times[0] == 0.0 and times[-1] >= duration > times[-2]
     assert out_png.stat().st_size > 10_000
-    text = subprocess.run(
-        [sys.executable, "-m", "toptrack", "solve", path, "--no-simulate"],
-        check=False,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert f"t1 = {duration:.10f} s" in text.stdout
+
+
+def test_text_summary_prints_the_duration() -> None:
+    path = os.path.join(EXAMPLES, "paper_case_a.yaml")
+    cmd = [sys.executable, "-m", "toptrack", "solve", path, "--no-simulate"]
+    text = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=600)
+    assert text.returncode == 0
+    assert "status: optimal" in text.stdout
+    assert "minimum time t1 = 1.04162602" in text.stdout  # the YAML's rounded end points

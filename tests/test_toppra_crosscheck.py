@@ -21,14 +21,15 @@ from toptrack.path.explicit import SplinePath
 CASES = [(2, 0), (2, 1), (3, 1), (4, 2), (6, 0), (6, 2), (8, 1), (12, 0)]
 
 
-def toppra_duration(system, lim, waypoints, n_grid):  # type: ignore[no-untyped-def]
+def toppra_duration(system, lim, waypoints, n_grid, knots=None):  # type: ignore[no-untyped-def]
     import toppra
     import toppra.algorithm as algo
     from toppra import constraint
 
     toppra.setup_logging("CRITICAL")
     n = waypoints.shape[1]
-    spline = toppra.SplineInterpolator(np.linspace(0, 1, len(waypoints)), waypoints)
+    knots = np.linspace(0, 1, len(waypoints)) if knots is None else np.asarray(knots)
+    spline = toppra.SplineInterpolator(knots, waypoints)
     cons = [
         constraint.JointVelocityConstraint(np.column_stack([-lim["velocity"], lim["velocity"]])),
         constraint.JointAccelerationConstraint(
@@ -42,7 +43,10 @@ def toppra_duration(system, lim, waypoints, n_grid):  # type: ignore[no-untyped-
         ),
     ]
     instance = algo.TOPPRA(
-        cons, spline, gridpoints=np.linspace(0, 1, n_grid + 1), solver_wrapper="seidel"
+        cons,
+        spline,
+        gridpoints=np.linspace(knots[0], knots[-1], n_grid + 1),
+        solver_wrapper="seidel",
     )
     traj = instance.compute_trajectory(0, 0)
     return None if traj is None else float(traj.duration)

@@ -15,7 +15,7 @@ def test_dense_check_reports_a_violated_limit(paper_solutions) -> None:  # type:
     sol = paper_solutions["a"]
     p = sol.problem
     tighter = [ForceLimit([2.97, 2.0])]  # the motion uses |Q1| = 3 throughout
-    viol, rel, _, _, worst = dense_check(p.system, p.path, tighter, sol.trajectory)
+    viol, rel, _, _, worst, _ = dense_check(p.system, p.path, tighter, sol.trajectory)
     assert viol["force"] == pytest.approx(0.03, rel=1e-9)
     assert rel["force"] == pytest.approx(0.03 / 2.97, rel=1e-9)
     assert worst["force"]["row"] == "Q1"

@@ -46,9 +46,18 @@ _LAZY: dict[str, tuple[str, str]] = {
     "SymbolicEquations": ("toptrack.path.implicit", "SymbolicEquations"),
     "EndPoint": ("toptrack.path.implicit", "EndPoint"),
     "ForceLimit": ("toptrack.limits.force", "ForceLimit"),
+    "VelocityLimit": ("toptrack.limits.kinematic", "VelocityLimit"),
+    "AccelerationLimit": ("toptrack.limits.kinematic", "AccelerationLimit"),
+    "SplinePath": ("toptrack.path.explicit", "SplinePath"),
+    "LinearPath": ("toptrack.path.explicit", "LinearPath"),
+    "CallablePath": ("toptrack.path.explicit", "CallablePath"),
+    "UrdfSystem": ("toptrack.system.urdf", "UrdfSystem"),
+    "cartesian_path": ("toptrack.path.cartesian", "cartesian_path"),
 }
 
 __all__ = [
+    "AccelerationLimit",
+    "CallablePath",
     "CallableSystem",
     "DynamicsError",
     "EndPoint",
@@ -59,6 +68,7 @@ __all__ = [
     "InputError",
     "KinematicsError",
     "LimitError",
+    "LinearPath",
     "NotSolvedError",
     "Path",
     "PathError",
@@ -66,10 +76,14 @@ __all__ = [
     "Samples",
     "SchemaError",
     "Solution",
+    "SplinePath",
     "SymbolicEquations",
     "System",
     "TensorSystem",
     "ToptrackError",
+    "UrdfSystem",
+    "VelocityLimit",
+    "cartesian_path",
     "load",
     "loads",
     "solve",
@@ -93,12 +107,16 @@ def __dir__() -> list[str]:
 if TYPE_CHECKING:
     from .io.problem_file import load, loads
     from .limits.force import ForceLimit
+    from .limits.kinematic import AccelerationLimit, VelocityLimit
     from .optimize import solve
     from .path.base import Path
+    from .path.cartesian import cartesian_path
+    from .path.explicit import CallablePath, LinearPath, SplinePath
     from .path.implicit import EndPoint, ImplicitPath, SymbolicEquations
     from .problem import Problem
     from .solution import Event, Solution
     from .system.base import System
     from .system.callables import CallableSystem
     from .system.tensor import TensorSystem
+    from .system.urdf import UrdfSystem
     from .trajectory import Samples

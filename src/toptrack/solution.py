@@ -123,13 +123,13 @@ class Solution:
         """Check every limit on a dense resampling and simulate the equations of motion."""
         traj = self._require()
         p = self.problem
-        viol, rel, resid, count, worst = dense_check(
+        viol, rel, resid, count, worst, cartesian = dense_check(
             p.system, p.path, list(p.limits), traj, points_per_step
         )
         fl = p.friction_limit
         friction = None if fl is None else fl.friction
         sim = simulate(p.system, p.path, traj, simulation_rtol, friction) if simulation else None
-        checks = Checks(viol, rel, resid, count, sim, worst)
+        checks = Checks(viol, rel, resid, count, sim, worst, cartesian_deviation=cartesian)
         q = p.path.evaluate(np.linspace(p.path.s_start, p.path.s_end, 65))[0]
         size = float(np.max(np.linalg.norm(q - q[0], axis=1)))  # largest excursion
         checks.failures.extend(judge(checks, size))
@@ -203,6 +203,11 @@ class Solution:
             for kind, v in c.violations.items():
                 lines.append(f"max {kind} violation (dense, {c.dense_points} points): {v:.3g}")
             lines.append(f"max path residual |f|: {c.max_path_residual:.3g}")
+            if c.cartesian_deviation is not None:
+                lines.append(
+                    f"max Cartesian deviation (dense): {c.cartesian_deviation['position']:.3g} m, "
+                    f"{c.cartesian_deviation['orientation']:.3g} rad"
+                )
             if c.simulation is not None:
                 sim = c.simulation
                 lines.append(

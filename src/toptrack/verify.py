@@ -72,6 +72,9 @@ class Checks:
     """Where each kind comes closest to (or beyond) its bound: ``{t, row, value, margin}``."""
     failures: list[str] = field(default_factory=list)
     """What is wrong with the motion, if anything (empty: verified)."""
+    cartesian_deviation: dict[str, float] | None = None
+    """For Cartesian paths: the largest distance of the frame from the line or arc (m) and
+    of its orientation from the prescribed one (rad) on the dense resampling."""
 
     @property
     def passed(self) -> bool:
@@ -81,6 +84,9 @@ class Checks:
         out: dict[str, Any] = {f"max_{k}_violation": v for k, v in self.violations.items()}
         out.update({f"max_{k}_violation_relative": v for k, v in self.relative_violations.items()})
         out["max_path_residual"] = self.max_path_residual
+        if self.cartesian_deviation is not None:
+            out["max_cartesian_position_deviation"] = self.cartesian_deviation["position"]
+            out["max_cartesian_orientation_deviation"] = self.cartesian_deviation["orientation"]
         out["dense_points"] = self.dense_points
         if self.simulation is not None:
             out["simulation"] = self.simulation.to_dict()
@@ -131,7 +137,14 @@ def dense_check(
     limits: list[Limit],
     trajectory: Trajectory,
     points_per_step: int = 100,
-) -> tuple[dict[str, float], dict[str, float], float, int, dict[str, dict[str, Any]]]:
+) -> tuple[
+    dict[str, float],
+    dict[str, float],
+    float,
+    int,
+    dict[str, dict[str, Any]],
+    dict[str, float] | None,
+]:
     """Largest limit violations and path residual on a dense resampling of the trajectory."""
     t = dense_times(trajectory, points_per_step)
     motion = trajectory.evaluate(t)
@@ -160,7 +173,17 @@ def dense_check(
         }
     residual = path.residual(motion.q)
     max_residual = float(np.max(np.abs(residual))) if residual.size else 0.0
-    return violations, relative, max_residual, len(t), worst
+    return violations, relative, max_residual, len(t), worst, cartesian_deviation(path, motion.q)
+
+
+def cartesian_deviation(path: Path, q: FloatArray) -> dict[str, float] | None:
+    """Largest position (m) and orientation (rad) deviation of a Cartesian path's frame at the
+    configurations ``q`` (``None`` for other paths)."""
+    deviation = getattr(getattr(path, "equations", None), "deviation", None)
+    if deviation is None:
+        return None
+    pos, rot = deviation(q)
+    return {"position": float(np.max(pos)), "orientation": float(np.max(rot))}
 
 
 def simulate(

@@ -65,6 +65,17 @@ SCHEMA: dict[str, Any] = {
             "interpolation": (False, None),
             "start_velocity": (False, None),
             "end_velocity": (False, None),
+            "frame": (False, None),
+            "line": (
+                False,
+                {"direction": (False, None), "length": (False, None), "to": (False, None)},
+            ),
+            "arc": (
+                False,
+                {"center": (True, None), "axis": (True, None), "angle": (True, None)},
+            ),
+            "orientation": (False, None),
+            "equations": (False, None),
         },
     ),
     "limits": (
@@ -239,6 +250,9 @@ def _path(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) ->
     from ..path.explicit import INTERPOLATIONS, LinearPath, SplinePath
     from ..path.implicit import EndPoint, ImplicitPath, SymbolicEquations
 
+    cartesian_keys = ("frame", "line", "arc", "orientation", "equations")
+    if any(pathd.get(k) is not None for k in cartesian_keys):
+        return _cartesian(pathd, system, params)
     implicit = [
         k
         for k in ("constraints", "progress", "start", "end", "endpoint_tolerance")
@@ -309,6 +323,76 @@ def _path(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) ->
         return ImplicitPath(equations, start, end, endpoint_tolerance=tol)
     except InputError as exc:
         raise exc.with_prefix("path.") from None
+
+
+def _cartesian(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float]) -> Any:
+    """``path: {frame, line | arc, orientation, equations, start: {q}}`` (URDF systems)."""
+    from ..path.cartesian import cartesian_path
+    from ..system.urdf import UrdfSystem
+
+    if not isinstance(system, UrdfSystem):
+        key = next(k for k in ("frame", "line", "arc", "orientation", "equations") if k in pathd)
+        raise SchemaError(
+            f"path.{key}",
+            "Cartesian paths need a robot model (system: urdf: or robot:)",
+            pathd[key],
+        )
+    for key in ("constraints", "progress", "end", "waypoints", "knots", "interpolation"):
+        if pathd.get(key) is not None:
+            raise SchemaError(
+                f"path.{key}",
+                "cannot be combined with a Cartesian path (frame/line/arc)",
+                pathd[key],
+            )
+    if (pathd.get("line") is None) == (pathd.get("arc") is None):
+        raise SchemaError("path.line", "a Cartesian path needs exactly one of line: or arc:", None)
+    frame = pathd.get("frame") or system.tool_frame
+    if not frame:
+        raise SchemaError("path.frame", "missing: name the frame that follows the path", None)
+    start = pathd.get("start")
+    if start is None or start.get("q") is None:
+        raise SchemaError(
+            "path.start.q",
+            "missing: a Cartesian path starts at a given configuration (start: {q: [...]})",
+            None,
+            show_value=False,
+        )
+    for key in ("progress", "guess"):
+        if start.get(key) is not None:
+            raise SchemaError(f"path.start.{key}", "is not used with a Cartesian path", start[key])
+    q0 = _numbers(start["q"], "path.start.q", params)
+
+    def shape(key: str) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in pathd[key].items():
+            if v is None:
+                continue
+            field = f"path.{key}.{k}"
+            out[k] = (
+                evaluate_number(v, field, params)
+                if k in ("length", "angle")
+                else (_numbers(v, field, params))
+            )
+        return out
+
+    orientation = pathd.get("orientation") or "fixed"
+    equations = pathd.get("equations") or []
+    if not isinstance(equations, list):
+        raise SchemaError("path.equations", "must be a list of expressions", equations)
+    tol_raw = pathd.get("endpoint_tolerance")
+    tol = 1e-5 if tol_raw is None else evaluate_number(tol_raw, "path.endpoint_tolerance", params)
+    return cartesian_path(
+        system.model,
+        system.coordinates,
+        frame,
+        q0,
+        line=shape("line") if pathd.get("line") is not None else None,
+        arc=shape("arc") if pathd.get("arc") is not None else None,
+        orientation=orientation,
+        equations=equations,
+        parameters=params,
+        endpoint_tolerance=tol,
+    )
 
 
 def _from_model(system: Any, key: str) -> list[float]:

@@ -51,6 +51,9 @@ class ImplicitEquations(ABC):
     coordinates: tuple[str, ...]
     constraint_names: tuple[str, ...]
     progress_name: str
+    progress_period: float | None = None
+    """Period of σ when it is an angle computed on a branch (e.g. 2π for an arc): tracing
+    steps that cross the branch cut are unwrapped; ``None`` if σ has no period."""
 
     @property
     def n(self) -> int:
@@ -425,12 +428,19 @@ class ImplicitPath(Path):
                 q=q0,
             )
         sig1 = self.direction * self.s_end
-        size = float(np.linalg.norm(q1 - q0))
+        # the scale of the tracing: the path's length, estimated from the tangent at the start
+        # (the chord |q1 − q0| alone is far too small for a path that nearly closes)
+        dq0 = self._derivatives(q0[None, :])[0][0]
+        size = max(
+            float(np.linalg.norm(q1 - q0)),
+            float(np.linalg.norm(dq0)) * abs(self.s_end - self.s_start),
+        )
 
         def rhs(t: Any, y: FloatArray) -> FloatArray:
             return self._unit_tangent(y.T)[0].T
 
         stepper = VernerStepper(rhs, 0.0, q0, 1.0, 1e-10, 1e-10 * size, max_step=size / 16.0)
+        period = eq.progress_period
         nodes = [q0]
         while True:
             try:
@@ -447,7 +457,8 @@ class ImplicitPath(Path):
             ys = step(ts).T
             unit, kappa = self._unit_tangent(ys)
             cosang = self._monotonicity(ys, unit)
-            remaining = self.direction * (sig1 - eq.values(ys)[:, -1])
+            ref = float(eq.values(nodes[-1][None, :])[0, -1]) if period else 0.0
+            remaining = self.direction * (sig1 - self._unwrap(eq.values(ys)[:, -1], ref))
             events = [
                 ("end", remaining),
                 ("monotone", cosang),
@@ -461,7 +472,10 @@ class ImplicitPath(Path):
                     continue
                 k = int(bad[0])
                 te = _bisect_root(
-                    step, ts[k - 1], ts[k], lambda y, nm=name: self._event(nm, y, sig1)
+                    step,
+                    ts[k - 1],
+                    ts[k],
+                    lambda y, nm=name, ref=ref: self._event(nm, y, sig1, ref),
                 )
                 if first is None or te < first[0]:
                     first = (te, name)
@@ -513,7 +527,11 @@ class ImplicitPath(Path):
             )
         nodes[-1] = q1
         qs = np.array(nodes)
-        s_nodes = self.direction * eq.values(qs)[:, -1]
+        sig_nodes = eq.values(qs)[:, -1]
+        if period:  # unwrap node by node (each step moves σ by much less than a period)
+            for i in range(1, len(sig_nodes)):
+                sig_nodes[i] = self._unwrap(sig_nodes[i : i + 1], float(sig_nodes[i - 1]))[0]
+        s_nodes = self.direction * sig_nodes
         order = np.diff(s_nodes)
         if np.any(order <= 0):
             k = int(np.nonzero(order <= 0)[0][0])
@@ -530,10 +548,18 @@ class ImplicitPath(Path):
         self._nodes_dq = dq
         self._nodes_ddq = ddq
 
-    def _event(self, name: str, y: FloatArray, sig1: float) -> float:
+    def _unwrap(self, sigma: FloatArray, ref: float) -> FloatArray:
+        """σ values moved by whole periods to the branch nearest ``ref``."""
+        period = self.equations.progress_period
+        if not period:
+            return sigma
+        return np.asarray(sigma + period * np.round((ref - sigma) / period), dtype=float)
+
+    def _event(self, name: str, y: FloatArray, sig1: float, ref: float = 0.0) -> float:
         yy = y[None, :]
         if name == "end":
-            return float(self.direction * (sig1 - self.equations.values(yy)[0, -1]))
+            sig = self._unwrap(self.equations.values(yy)[:, -1], ref)[0]
+            return float(self.direction * (sig1 - sig))
         unit, kappa = self._unit_tangent(yy)
         if name == "monotone":
             return float(self._monotonicity(yy, unit)[0])

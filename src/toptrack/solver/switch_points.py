@@ -131,10 +131,21 @@ def _singular_points(
     co = safe_evaluate(limits, grid)
     out: list[SwitchPoint] = []
     h = 1e-5 * length
+    # a row's inertia a_k relative to its bound: how much of the bound a unit of s̈ takes;
+    # comparable between rows, so a row that is round-off everywhere (a joint that does not
+    # move along the path) is told from a genuine zero crossing
+    bound = np.maximum(
+        np.where(np.isfinite(co.hi), np.abs(co.hi), 0.0),
+        np.where(np.isfinite(co.lo), np.abs(co.lo), 0.0),
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        usage = np.where(bound > 0, np.abs(co.a) / bound, 0.0)
+    noise = 1e-10 * float(np.max(usage, initial=0.0))
     for k in range(limits.m):
         a = co.a[:, k]
         roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
-        for i in np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]:
+        crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
+        for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]:
             roots.append(
                 float(
                     brentq(
