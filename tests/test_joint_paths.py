@@ -126,3 +126,14 @@ def test_yaml_interpolation_choices() -> None:
     with pytest.raises(ValueError) as info:
         loads(base % ", interpolation: akima")
     assert getattr(info.value, "field", "") == "path.interpolation"
+
+
+def test_a_pchip_end_with_zero_slope_is_rejected_clearly() -> None:
+    """PCHIP's end slope (three-point formula (3δ₁ − δ₂)/2 = (0.6 − 1.8)/2 < 0 here, opposite
+    to δ₁ = 0.2) is set to 0; with the other joint still, q′(0) = 0: rejected, not "infeasible"."""
+    wp = [[0.0, 0.5], [0.1, 0.5], [1.0, 0.5]]
+    path = SplinePath(wp, interpolation="pchip", coordinates=POINT_MASS.coordinates)
+    assert np.allclose(path.evaluate(np.array([0.0]))[1], 0.0)
+    with pytest.raises(PathError) as info:
+        toptrack.Problem(POINT_MASS, path, [AccelerationLimit(ACC)])
+    assert "vanishes at the start" in str(info.value) and "cubic" in str(info.value)

@@ -66,3 +66,25 @@ def test_robot_splines_against_toppra(robot: str, seed: int) -> None:
         assert value <= 1e-9, (kind, value)
     assert sol.checks.simulation.max_deviation <= 1e-6
     assert sol.checks.passed
+
+
+@pytest.mark.slow
+def test_a_crossing_just_before_a_curve_starts_is_not_a_nan_time_law() -> None:
+    """Review finding: a planar 2-DOF arm, torque + velocity limits from its URDF.  Two curves
+    crossed 40 ulps before one of them starts; the time law became NaN and was reported
+    optimal.  Now: optimal, verified, and within toppra's discretization error."""
+    system = UrdfSystem.from_robot("asr_twodof")
+    wp = np.array([[0.5661, 0.2157], [0.4709, 0.3548], [0.1766, 0.5536], [0.5216, 0.2185]])
+    lim = {"torque": system.effort_limits, "velocity": system.velocity_limits}
+    problem = toptrack.Problem(
+        system,
+        SplinePath(wp, coordinates=system.coordinates),
+        [ForceLimit(lim["torque"]), VelocityLimit(lim["velocity"])],
+    )
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert np.isfinite(sol.duration) and sol.checks.passed
+    t5000 = toppra_duration(system, lim, wp, 5000)
+    t2500 = toppra_duration(system, lim, wp, 2500)
+    assert sol.duration <= t5000
+    assert t5000 - sol.duration <= 2 * abs(t2500 - t5000) + 1e-9 * t5000

@@ -32,9 +32,6 @@ def toppra_duration(system, lim, waypoints, n_grid, knots=None):  # type: ignore
     spline = toppra.SplineInterpolator(knots, waypoints)
     cons = [
         constraint.JointVelocityConstraint(np.column_stack([-lim["velocity"], lim["velocity"]])),
-        constraint.JointAccelerationConstraint(
-            np.column_stack([-lim["acceleration"], lim["acceleration"]])
-        ),
         constraint.JointTorqueConstraint(
             system.inverse_dynamics,
             np.column_stack([-lim["torque"], lim["torque"]]),
@@ -42,6 +39,12 @@ def toppra_duration(system, lim, waypoints, n_grid, knots=None):  # type: ignore
             discretization_scheme=constraint.DiscretizationType.Interpolation,
         ),
     ]
+    if lim.get("acceleration") is not None:
+        cons.append(
+            constraint.JointAccelerationConstraint(
+                np.column_stack([-lim["acceleration"], lim["acceleration"]])
+            )
+        )
     instance = algo.TOPPRA(
         cons,
         spline,

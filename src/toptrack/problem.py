@@ -73,6 +73,7 @@ class Problem:
                 )
         _check_metric_along(self.system, self.path)
         _check_position_limits(self.system, self.path)
+        _check_end_tangents(self.path)
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -178,3 +179,30 @@ def _check_position_limits(system: System, path: Path) -> None:
                     value,
                     progress=float(path.progress(worst_s)),
                 )
+
+
+def _check_end_tangents(path: Path) -> None:
+    """``q′`` must not vanish at an end of the path: there ``ṡ`` is not the speed of any
+    motion (every joint has ``q′_j = 0``) and the phase plane in ``s`` degenerates."""
+    from .errors import PathError
+
+    s = np.linspace(path.s_start, path.s_end, 257)
+    dq = path.evaluate(s)[1]
+    scale = float(np.max(np.linalg.norm(dq, axis=1)))
+    for k, label in ((0, "start"), (-1, "end")):
+        if not float(np.linalg.norm(dq[k])) > 1e-9 * scale:
+            hint = (
+                " (a PCHIP spline has zero end slopes where the data turn back or stand "
+                "still: use interpolation: cubic, or an extra waypoint)"
+                if getattr(path, "interpolation", "") == "pchip"
+                else ""
+            )
+            raise PathError(
+                "path",
+                f"its tangent q′ vanishes at the {label} ({path.progress_name} = "
+                f"{float(path.progress(s[k])):.10g}): no joint moves with the path parameter "
+                f"there, so the path velocity is undefined{hint}",
+                None,
+                show_value=False,
+                progress=float(path.progress(s[k])),
+            )

@@ -155,7 +155,8 @@ def dense_check(
         lo, hi = limit.bounds(system)
         value = limit.quantity(system, motion.q, motion.qd, motion.qdd)
         over = np.maximum(value - hi, lo - value)
-        over = np.where(np.isfinite(over), over, -np.inf)
+        # an infinite bound gives −inf (never violated); a NaN sample is a violation
+        over = np.where(np.isnan(value), np.inf, np.where(np.isnan(over), -np.inf, over))
         size = np.maximum(
             np.where(np.isfinite(hi), np.abs(hi), 0), np.where(np.isfinite(lo), np.abs(lo), 0)
         )

@@ -317,8 +317,11 @@ def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
         t = t_new
         if np.all(done):
             break
+    # the step's own ends exactly (its continuous extension may be NaN-tainted elsewhere)
+    t = np.where(targets == sa, step.t0, np.where(targets == sb, step.t1, t))
     y = step(t).reshape(2, -1)
-    return t, y[1]
+    v = np.where(targets == sa, step.y0[1], np.where(targets == sb, step.y1[1], y[1]))
+    return t, v
 
 
 @dataclass

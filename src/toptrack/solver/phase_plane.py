@@ -423,9 +423,9 @@ def _assemble(
             ), None
     # continuity between pieces; a stall inside means the path cannot be passed
     for (ia, _, sa), (ib, _, _) in itertools.pairwise(pieces):
-        va = float(curves[ia].velocity_at(np.array([sa]))[0])
-        vb = float(curves[ib].velocity_at(np.array([sa]))[0])
-        if abs(va - vb) > tol or not min(va, vb) > tol:
+        va = float(curves[ia].velocity_at(np.array([_clip_to(curves[ia], sa, length)]))[0])
+        vb = float(curves[ib].velocity_at(np.array([_clip_to(curves[ib], sa, length)]))[0])
+        if not abs(va - vb) <= tol or not (va > tol and vb > tol):
             stalled = [c for c in (curves[ia], curves[ib]) if c.end == "stall"]
             c = stalled[0] if stalled else curves[ia]
             s_x = float(c.end_y[0])
@@ -457,8 +457,9 @@ def _assemble(
     clock = 0.0
     for idx, lo, hi in pieces:
         c = curves[idx]
-        t_lo = float(c.locate(np.array([lo]))[0][0])
-        t_hi = float(c.locate(np.array([hi]))[0][0])
+        # a crossing located within round-off beyond the curve's own end is its end
+        t_lo = float(c.locate(np.array([_clip_to(c, lo, length)]))[0][0])
+        t_hi = float(c.locate(np.array([_clip_to(c, hi, length)]))[0][0])
         arcs.append(Arc(c, lo, hi, t_lo, t_hi, clock - t_lo, clock))
         clock += t_hi - t_lo
     segments: list[Segment] = []
@@ -471,6 +472,17 @@ def _assemble(
                 if hi_t - lo_t > 16 * _EPS * max(abs(lo_t), abs(hi_t), clock):
                     start = arc.start + (lo_t - arc.t_lo)
                     segments.append(Segment(st, lo_t, hi_t, start, piece.rhs, arc.curve.mode))
+    bad = [sg for sg in segments if not (math.isfinite(sg.t_start) and math.isfinite(sg.t_end))]
+    if bad or not segments:
+        where = f" from {at(float(bad[0].rhs.origin + bad[0].step.y0[0]))} on" if bad else ""
+        return PhasePlaneResult(
+            "failed",
+            f"the assembled time law is not finite{where} (an extremal curve's clock "
+            "could not be located)",
+            curves=curves,
+            arcs=arcs,
+            location=float(bad[0].rhs.origin + bad[0].step.y0[0]) if bad else None,
+        ), None
     result = PhasePlaneResult(
         "optimal",
         "the extremal curves form a continuous profile",
@@ -480,6 +492,17 @@ def _assemble(
     )
     result.events = _events(limits, arcs)
     return result, None
+
+
+def _clip_to(curve: Curve, s: float, length: float) -> float:
+    """``s`` moved onto the curve's range when it lies within round-off (1e-9 of the path's
+    length) beyond one of its ends (a crossing located just outside where a curve starts)."""
+    c_lo, c_hi = curve.s_range()
+    if c_lo - 1e-9 * length <= s < c_lo:
+        return c_lo
+    if c_hi < s <= c_hi + 1e-9 * length:
+        return c_hi
+    return s
 
 
 def _active_at(curve: Curve, t: float) -> Active:
