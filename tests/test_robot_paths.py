@@ -94,6 +94,12 @@ limits: {torque: urdf}
             "missing",
         ),
         (
+            "line: {direction: [0, 1, 0], length: 0.1}\n  orientation: free\n  equations: "
+            "['wrist_3_joint - 1', 'wrist_1_joint + 1.9', 'wrist_2_joint + 1.57']",
+            "path.start.q",
+            "not on the path",
+        ),
+        (
             "line: {direction: [0, 1, 0], length: 0.3}\n  waypoints: [[0], [1]]",
             "path.waypoints",
             "cannot be combined",

@@ -381,18 +381,23 @@ def _cartesian(pathd: Mapping[str, Any], system: Any, params: Mapping[str, float
         raise SchemaError("path.equations", "must be a list of expressions", equations)
     tol_raw = pathd.get("endpoint_tolerance")
     tol = 1e-5 if tol_raw is None else evaluate_number(tol_raw, "path.endpoint_tolerance", params)
-    return cartesian_path(
-        system.model,
-        system.coordinates,
-        frame,
-        q0,
-        line=shape("line") if pathd.get("line") is not None else None,
-        arc=shape("arc") if pathd.get("arc") is not None else None,
-        orientation=orientation,
-        equations=equations,
-        parameters=params,
-        endpoint_tolerance=tol,
-    )
+    try:
+        return cartesian_path(
+            system.model,
+            system.coordinates,
+            frame,
+            q0,
+            line=shape("line") if pathd.get("line") is not None else None,
+            arc=shape("arc") if pathd.get("arc") is not None else None,
+            orientation=orientation,
+            equations=equations,
+            parameters=params,
+            endpoint_tolerance=tol,
+        )
+    except InputError as exc:  # fields of the traced path (start, end, …) are under path.
+        if exc.field.startswith("path"):
+            raise
+        raise exc.with_prefix("path.") from None
 
 
 def _from_model(system: Any, key: str) -> list[float]:
