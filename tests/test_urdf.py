@@ -215,3 +215,39 @@ def test_a_path_leaving_a_joint_limit_is_an_error_naming_joint_and_s() -> None:
     msg = str(info.value)
     assert "'elbow_joint'" in msg and "upper position limit" in msg
     assert info.value.progress == pytest.approx((math.pi - 2.8) / 0.6, abs=1e-9)
+
+
+def test_an_excursion_between_samples_is_found() -> None:
+    """A bump of width 1e-4 between two of the 1025 samples: q_elbow = 3 + 0.2 exp(−(x/w)²)
+    peaks at 3.2 > π (the ur5_limited elbow bound) while every sample stays near 3.0."""
+    from toptrack.limits import ForceLimit
+    from toptrack.path.explicit import CallablePath
+
+    system = UrdfSystem.from_robot("ur5_limited")
+    mid, w = 0.50048828125 + 0.0004, 1e-4  # between samples k/1024
+
+    def q(s: np.ndarray) -> np.ndarray:
+        out = np.tile([0.0, -1.0, 0.0, 0.0, 0.0, 0.0], (len(s), 1))
+        out[:, 0] = s
+        out[:, 2] = 3.0 + 0.2 * np.exp(-(((s - mid) / w) ** 2))
+        return out
+
+    def dq(s: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(s), 6))
+        out[:, 0] = 1.0
+        out[:, 2] = -0.4 * (s - mid) / w**2 * np.exp(-(((s - mid) / w) ** 2))
+        return out
+
+    def ddq(s: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(s), 6))
+        x = (s - mid) / w
+        out[:, 2] = 0.4 / w**2 * (2 * x * x - 1) * np.exp(-x * x)
+        return out
+
+    path = CallablePath(q, dq, ddq, 0.0, 1.0, system.coordinates)
+    samples = path.evaluate(np.linspace(0, 1, 1025))[0][:, 2]
+    assert samples.max() < math.pi  # no sample sees it
+    with pytest.raises(PathError) as info:
+        toptrack.Problem(system, path, [ForceLimit(system.effort_limits)])
+    assert "'elbow_joint'" in str(info.value)
+    assert abs(info.value.progress - mid) < 3 * w

@@ -126,8 +126,10 @@ def _check_metric_along(system: System, path: Path) -> None:
 def _check_position_limits(system: System, path: Path) -> None:
     """The path must stay inside the joint position limits (when the system has them).
 
-    Sampled at 1025 points; near each joint's extreme sample the extremum is refined by a
-    bounded scalar search, so an excursion between samples is found too.
+    Sampled at 1025 points.  Between samples ``h`` apart a coordinate rises above its
+    sampled values by at most ``h² max|q″| / 8``; only where that does not already keep it
+    inside the bound is the extremum refined by a bounded scalar search, so an excursion
+    between samples is still found.
     """
     limits = system.position_limits
     if limits is None:
@@ -138,7 +140,9 @@ def _check_position_limits(system: System, path: Path) -> None:
 
     lower, upper = (np.asarray(x, dtype=float) for x in limits)
     s = np.linspace(path.s_start, path.s_end, 1025)
-    q = path.evaluate(s)[0]
+    q, _, ddq = path.evaluate(s)
+    # twice the sampled curvature, for safety: the bound on the rise between samples
+    rise = 2.0 * np.max(np.abs(ddq), axis=0) * (s[1] - s[0]) ** 2 / 8.0
     for j, name in enumerate(system.coordinates):
         for bound, sign in ((upper[j], 1.0), (lower[j], -1.0)):
             if not np.isfinite(bound):
@@ -146,7 +150,7 @@ def _check_position_limits(system: System, path: Path) -> None:
             excess = sign * (q[:, j] - bound)
             k = int(np.argmax(excess))
             worst_s, worst = float(s[k]), float(excess[k])
-            if worst <= 0:
+            if -rise[j] <= worst <= 0:
                 lo_s, hi_s = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
                 res = minimize_scalar(
                     lambda x, j=j, sign=sign, bound=bound: (
