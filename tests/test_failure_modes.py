@@ -42,7 +42,8 @@ def test_path_reversal_stops_the_joint_without_a_spike(c: float) -> None:
     assert sol.status == "optimal", sol.message
     assert sol.duration == pytest.approx(2.0, rel=1e-10)
     assert sol.checks.relative_violations["acceleration"] < 1e-12
-    assert any("zero-inertia" in e.detail and e.s == pytest.approx(c, abs=1e-5) for e in sol.events)
+    # the joint rests at the reversal (q′ = 0): a cusp, located to round-off
+    assert any(e.kind == "cusp" and e.s == pytest.approx(c, abs=1e-12) for e in sol.events)
     motion = sol.evaluate(np.linspace(0.0, sol.duration, 4001))
     assert np.max(np.abs(motion.qdd)) <= 1.0 + 1e-12  # no spike anywhere
 

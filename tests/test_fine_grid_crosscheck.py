@@ -21,6 +21,7 @@ from reference.fine_grid import extrapolated_time
 from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
 from toptrack.path.explicit import CallablePath, SplinePath
 from toptrack.path.implicit import ImplicitPath, SymbolicEquations
+from toptrack.solver.switch_points import find_switch_points
 from toptrack.system.tensor import TensorSystem
 
 POINT_MASS = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
@@ -83,7 +84,12 @@ def test_curvature_jump_is_a_discontinuous_switch_point() -> None:
     value, err = extrapolated_time(rows, [-1, -1], [1, 1], 0.0, 1.6)  # type: ignore[arg-type]
     sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [AccelerationLimit([1.0, 1.0])]))
     agree(sol, value, err)
-    assert any(p.kind == "breakpoint" and p.s == 1.0 for p in sol.result.switch_points)
+    # the knot is a candidate (the optimum itself passes below it, on the singular point's
+    # backward curve, so the solver drops it: a candidate above an extremal curve is not on
+    # the optimum)
+    limits = toptrack.Problem(POINT_MASS, path, [AccelerationLimit([1.0, 1.0])]).projected_limits()
+    found = find_switch_points(limits, 0.0, 1.6)
+    assert any(p.kind == "breakpoint" and p.s == 1.0 for p in found)
 
 
 def test_spline_under_velocity_and_acceleration_limits() -> None:

@@ -22,7 +22,7 @@ import toptrack
 from reference.fine_grid import extrapolated_time
 from toptrack.errors import PathError
 from toptrack.io.problem_file import loads
-from toptrack.limits import AccelerationLimit, VelocityLimit
+from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
 from toptrack.path.explicit import LinearPath, SplinePath
 from toptrack.system.tensor import TensorSystem
 
@@ -137,3 +137,68 @@ def test_a_pchip_end_with_zero_slope_is_rejected_clearly() -> None:
     with pytest.raises(PathError) as info:
         toptrack.Problem(POINT_MASS, path, [AccelerationLimit(ACC)])
     assert "vanishes at the start" in str(info.value) and "cubic" in str(info.value)
+
+
+def test_pchip_knots_where_every_joint_turns_are_cusps_with_closed_form_straight_pieces() -> None:
+    """PCHIP sets q′ = 0 at a knot where every joint has an extremum: a cusp, where the joints
+    rest and ṡ may jump.  Between two such knots the Hermite cubic with zero end slopes is a
+    straight joint-space segment, p0 + (p1 − p0)(3t² − 2t³), so that stretch is a rest-to-rest
+    bang-bang motion taking 2√(L/a_eff) exactly (the closed form above); the whole time is
+    checked against the fine-grid reference on scipy's PchipInterpolator."""
+    wp = np.array([[0.0, 0.0], [1.0, 0.5], [0.4, 0.1], [0.9, 1.0], [0.2, 0.3]])
+    knots = np.linspace(0, 1, len(wp))
+    path = SplinePath(wp, interpolation="pchip", coordinates=POINT_MASS.coordinates)
+    assert np.all(path.evaluate(knots[1:-1])[1] == 0)  # every interior knot is a cusp
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, [AccelerationLimit(ACC)]))
+    assert sol.status == "optimal", sol.message
+    assert sol.checks is not None and sol.checks.passed
+    cusps = [e for e in sol.events if e.kind == "cusp"]
+    assert [e.s for e in cusps] == pytest.approx(knots[1:-1], abs=1e-12)
+    for k, (e0, e1) in enumerate(itertools.pairwise(cusps), start=1):
+        expected = bang_bang_time(wp[k : k + 2], ACC)
+        assert e1.t - e0.t == pytest.approx(expected, rel=1e-9)
+    ref = PchipInterpolator(knots, wp)
+    d1, d2 = ref.derivative(1), ref.derivative(2)
+
+    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return d1(x), d2(x), np.zeros((len(x), 2))
+
+    value, err = extrapolated_time(rows, -ACC, ACC, 0.0, 1.0)
+    assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)
+    assert max(sol.checks.relative_violations.values()) <= 1e-9
+
+
+def test_pchip_cusps_of_a_double_pendulum_under_torque_limits() -> None:
+    """The double pendulum of example-robot-data through waypoints where both joints turn at
+    both interior knots (a review's failing case: it was reported `failed`).  Expected value:
+    the fine-grid reference on rows built here from Pinocchio's RNEA and scipy's
+    PchipInterpolator, a = RNEA(q, 0, q′) − g, b = RNEA(q, q′, q″) − g, c = g."""
+    pin = pytest.importorskip("pinocchio")
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot("double_pendulum")
+    model, data = system.model, system.model.createData()
+    wp = np.array([[0.0029, 0.5585], [0.4707, 0.2006], [0.4118, 0.4394], [0.4948, 0.0645]])
+    knots = np.linspace(0, 1, len(wp))
+    ref = PchipInterpolator(knots, wp)
+    d1, d2 = ref.derivative(1), ref.derivative(2)
+    assert np.all(d1(knots[1:-1]) == 0)
+
+    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = ref(x), d1(x), d2(x)
+        a, b, c = np.empty_like(q), np.empty_like(q), np.empty_like(q)
+        z = np.zeros(2)
+        for i in range(len(x)):
+            c[i] = pin.rnea(model, data, q[i], z, z)
+            a[i] = pin.rnea(model, data, q[i], z, dq[i]) - c[i]
+            b[i] = pin.rnea(model, data, q[i], dq[i], ddq[i]) - c[i]
+        return a, b, c
+
+    torque = np.array([5.0, 5.0])
+    value, err = extrapolated_time(rows, -torque, torque, 0.0, 1.0)
+    path = SplinePath(wp, interpolation="pchip", coordinates=system.coordinates)
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(torque)]))
+    assert sol.status == "optimal", sol.message
+    assert sol.checks is not None and sol.checks.passed
+    assert sum(e.kind == "cusp" for e in sol.events) == 2
+    assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)

@@ -141,7 +141,24 @@ def test_panda_line_needs_one_more_equation_and_takes_it_from_yaml() -> None:
     with pytest.raises(InputError) as info:
         loads(base % "")
     assert info.value.field == "path.equations" and "1 equation(s) missing" in str(info.value)
+    # the Panda's self-motion here leaves joints 2, 4 and 6 still (computed from the
+    # 6 × 7 Jacobian's null space): fixing joint 2 adds nothing the line does not fix
+    with pytest.raises(InputError) as info:
+        loads(base % "  equations: ['panda_joint2 + 0.785']\n")
+    assert info.value.field == "path.equations" and "not independent" in str(info.value)
     problem = loads(base % "  equations: ['panda_joint1 - 0.1*panda_joint3']\n")
     q = problem.path.evaluate(np.linspace(problem.path.s_start, problem.path.s_end, 11))[0]
     assert np.allclose(q[:, 0], 0.1 * q[:, 2], atol=1e-14)
     assert problem.path.s_end == pytest.approx(0.2, abs=1e-15)
+
+
+def test_a_cartesian_start_at_a_wrist_singularity_is_named_clearly() -> None:
+    """UR5 with q5 = 0: joints 4 and 6 are aligned, the 6×6 Jacobian of the path equations is
+    singular (a review saw the end-point Newton run off to |q| ~ 1e43 and a message about
+    monotonicity instead)."""
+    text = UR5.replace("-1.57, 0.0]}", "0.0, 0.0]}") % "line: {direction: [0, 1, 0], length: 0.2}"
+    assert "0.0, 0.0]}" in text
+    with pytest.raises(InputError) as info:
+        loads(text)
+    assert info.value.field == "path.start.q"
+    assert "kinematic singularity" in str(info.value)

@@ -22,6 +22,8 @@ import pytest
 import toptrack
 from toptrack.errors import PathError, SchemaError
 from toptrack.io.problem_file import loads
+from toptrack.limits import ForceLimit, VelocityLimit
+from toptrack.path.explicit import SplinePath
 
 pin = pytest.importorskip("pinocchio")
 
@@ -78,7 +80,6 @@ limits:
 
 def test_the_seed_papers_case_a_through_a_urdf_model(paper_problems) -> None:  # type: ignore[no-untyped-def]
     from reference.two_link_line import phase_plane_min_time
-    from toptrack.limits import ForceLimit
 
     system = UrdfSystem(PLANAR)
     # gravity along −z is normal to the arm's plane: no gravity torque, as in the paper
@@ -220,7 +221,6 @@ def test_a_path_leaving_a_joint_limit_is_an_error_naming_joint_and_s() -> None:
 def test_an_excursion_between_samples_is_found() -> None:
     """A bump of width 1e-4 between two of the 1025 samples: q_elbow = 3 + 0.2 exp(−(x/w)²)
     peaks at 3.2 > π (the ur5_limited elbow bound) while every sample stays near 3.0."""
-    from toptrack.limits import ForceLimit
     from toptrack.path.explicit import CallablePath
 
     system = UrdfSystem.from_robot("ur5_limited")
@@ -251,3 +251,77 @@ def test_an_excursion_between_samples_is_found() -> None:
         toptrack.Problem(system, path, [ForceLimit(system.effort_limits)])
     assert "'elbow_joint'" in str(info.value)
     assert abs(info.value.progress - mid) < 3 * w
+
+
+def test_a_full_reversal_of_the_ur5_base_joint_in_closed_form() -> None:
+    """Only the UR5's base joint moves, 0 → q_max → 0.3 rad (the not-a-knot cubic through
+    three waypoints is the parabola q1 = 3.7 s − 3.4 s², turning at s = 37/68), under URDF
+    torque and velocity limits.  The base axis is vertical and the other joints are fixed,
+    so M11 is constant and no gravity or velocity-product term acts on joint 1: each leg is a
+    rest-to-rest trapezoid with acceleration τ1,max / M11 and cruise v1,max, and the joints
+    rest at the reversal (a cusp, q′ = 0).  That closed form holds if no other joint's
+    torque binds, which is checked here with Pinocchio's RNEA along the closed-form motion."""
+    pin = pytest.importorskip("pinocchio")
+    system = UrdfSystem.from_robot("ur5")
+    q0 = np.array([0.0, -1.2, 1.0, -1.4, -1.57, 0.0])
+    wp = np.vstack([q0, q0, q0])
+    wp[:, 0] = [0.0, 1.0, 0.3]
+    tau, vel = system.effort_limits, system.velocity_limits
+    problem = toptrack.Problem(
+        system,
+        SplinePath(wp, coordinates=system.coordinates),
+        [ForceLimit(tau), VelocityLimit(vel)],
+    )
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert sol.checks is not None and sol.checks.passed
+    model, data = system.model, system.model.createData()
+    m11 = float(pin.crba(model, data, q0)[0, 0])
+    acc, v = float(tau[0]) / m11, float(vel[0])
+    s_turn = 3.7 / 6.8
+    q_max = 3.7 * s_turn - 3.4 * s_turn**2
+    legs = [q_max, q_max - 0.3]
+    assert all(d >= v * v / acc for d in legs)  # both legs reach the cruise velocity
+    expected = sum(d / v + v / acc for d in legs)
+    assert sol.duration == pytest.approx(expected, rel=1e-9)
+    [cusp] = [e for e in sol.events if e.kind == "cusp"]
+    assert cusp.s == pytest.approx(s_turn, abs=1e-12)
+    assert cusp.t == pytest.approx(legs[0] / v + v / acc, rel=1e-9)
+    # the closed-form motion keeps every other joint's torque inside its limit
+    for leg, sign, origin in zip(legs, (1.0, -1.0), (0.0, q_max), strict=True):
+        t_acc, t_end = v / acc, leg / v + v / acc
+        for t in np.linspace(0, t_end, 200):
+            a1 = acc if t < t_acc else (-acc if t > leg / v else 0.0)
+            v1 = min(acc * t, v, acc * (t_end - t))
+            x = (
+                acc * t * t / 2
+                if t < t_acc
+                else (leg - acc * (t_end - t) ** 2 / 2 if t > leg / v else v * t - v * t_acc / 2)
+            )
+            q, qd, qdd = q0.copy(), np.zeros(6), np.zeros(6)
+            q[0], qd[0], qdd[0] = origin + sign * x, sign * v1, sign * a1
+            torque = pin.rnea(model, data, q, qd, qdd)
+            assert np.all(np.abs(torque[1:]) <= tau[1:]), torque
+
+
+def test_a_file_that_is_not_urdf_gives_one_error_line_on_the_cli(tmp_path: FilePath) -> None:
+    """urdfdom prints its parser errors straight to file descriptor 2; the CLI must still
+    print exactly one line (with the parser's reason in it) and exit 2."""
+    import subprocess
+    import sys
+
+    (tmp_path / "bad.urdf").write_text("hello")
+    (tmp_path / "p.yaml").write_text(
+        "system: {urdf: bad.urdf}\npath: {waypoints: [[0, 0], [1, 1]]}\nlimits: {torque: [1, 1]}\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-m", "toptrack", "solve", str(tmp_path / "p.yaml")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1, run.stderr
+    assert "system.urdf" in lines[0] and "not a valid URDF file" in lines[0]
+    assert "XML_ERROR_PARSING_TEXT" in lines[0] and run.stdout == ""

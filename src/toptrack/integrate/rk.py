@@ -70,14 +70,16 @@ def rk_step(
     a, c = tableau.a, tableau.c
     hh = np.asarray(h, dtype=float)
     k = np.empty((tableau.stages, *y.shape))
-    k[0] = fun(t, y)
-    for i in range(1, tableau.stages):
-        row = a[i, :i]
-        nz = np.nonzero(row)[0]
-        incr = np.tensordot(row[nz], k[nz], axes=1)
-        k[i] = fun(t + c[i] * hh, y + hh * incr)
-    y_new = y + hh * np.tensordot(tableau.b, k, axes=1)
-    err = hh * np.tensordot(tableau.e, k, axes=1)
+    # a stage may be non-finite (a singular right-hand side): the step is then rejected
+    with np.errstate(invalid="ignore", over="ignore"):
+        k[0] = fun(t, y)
+        for i in range(1, tableau.stages):
+            row = a[i, :i]
+            nz = np.nonzero(row)[0]
+            incr = np.tensordot(row[nz], k[nz], axes=1)
+            k[i] = fun(t + c[i] * hh, y + hh * incr)
+        y_new = y + hh * np.tensordot(tableau.b, k, axes=1)
+        err = hh * np.tensordot(tableau.e, k, axes=1)
     return y_new, err
 
 

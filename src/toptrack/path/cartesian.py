@@ -747,6 +747,32 @@ def cartesian_path(
     )
     q0 = eq.q_start
     end = eq.end_progress
+    sv_start = np.linalg.svd(eq.jacobian(q0), compute_uv=False)
+    if not sv_start[-1] > 1e-8 * sv_start[0]:
+        n_extra = len(list(equations))
+        if n_extra:  # is it the extra equations' fault (dependent on the others)?
+            first = 2 + (3 if eq.orientation == "fixed" else 0)
+            keep = [i for i in range(eq.n) if not first <= i < first + n_extra]
+            sv_rest = np.linalg.svd(eq.jacobian(q0)[keep], compute_uv=False)
+            if sv_rest[-1] > 1e-8 * sv_rest[0]:
+                raise PathError(
+                    "path.equations",
+                    "are not independent of the path's other equations at the start (their "
+                    "Jacobian rows are linearly dependent on those of the line or arc and the "
+                    "orientation, or on each other): they must fix the freedom the path leaves, "
+                    "e.g. one joint's value or a relation between joints",
+                    list(equations),
+                )
+        raise PathError(
+            "path.start.q",
+            "is a kinematic singularity for this path: the Jacobian of its equations (with "
+            f"{eq.progress_name}) is singular there (smallest singular value "
+            f"{sv_start[-1] / sv_start[0]:.2g} of the largest), so the joint motion that moves "
+            f"{eq.frame} along the {eq.kind} is not defined (a wrist singularity such as "
+            "q5 = 0 on a UR arm, or the arm at full stretch); start away from it",
+            q0.tolist(),
+            q=q0,
+        )
     guess, reached, ok = _continue_to_end(eq, q0, end)
     start = EndPoint(q=q0.tolist())
     if ok:

@@ -119,7 +119,9 @@ class PhaseRhs:
             out: FloatArray = -co.ed[:, k] * sd * sd / co.e[:, k]
             return out
         bound = co.hi[:, k] if self.active.side > 0 else co.lo[:, k]
-        with np.errstate(over="ignore", invalid="ignore"):  # trial stages far off the MVC
+        with np.errstate(
+            over="ignore", invalid="ignore", divide="ignore"
+        ):  # trial stages off the MVC
             out = (bound - co.b[:, k] * sd * sd - co.d[:, k] * sd - co.c[:, k]) / co.a[:, k]
         return out
 

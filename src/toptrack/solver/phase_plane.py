@@ -43,7 +43,7 @@ from .curves import (
     integrate_curve,
 )
 from .rows import acceleration_bounds
-from .switch_points import SwitchPoint, boundary_profile, find_switch_points
+from .switch_points import SwitchPoint, boundary_profile, find_cusps, find_switch_points
 from .time_law import Segment, TimeLaw
 
 __all__ = ["Arc", "PhasePlaneResult", "solve_phase_plane"]
@@ -253,14 +253,14 @@ def solve_phase_plane(
             rtol=rtol,
             atol=atol,
             first_step=first,
-            breakpoints=limits.breakpoints,
+            breakpoints=limits_bps,
         )
 
     delta = 1e-6 * length  # half-width of the bridge through a singular point
 
     def start_states(p: SwitchPoint) -> tuple[list[float], list[float]]:
         """Where the backward and forward curves of a switch point start."""
-        if p.kind != "singular":
+        if p.kind not in ("singular", "cusp"):
             return [p.s, p.sd], [p.s, p.sd]
         x, xp = p.sd * p.sd, 2 * p.sdd
         return (
@@ -268,29 +268,68 @@ def solve_phase_plane(
             [p.s + delta, math.sqrt(max(x + xp * delta, 0.0))],
         )
 
+    # cusps (q′ = 0: the joints rest, ṡ may jump) split the envelope; integration steps
+    # never straddle them
+    cusps = find_cusps(limits, s_start, s_end)
+    if cusps:
+        limits_bps = np.unique(np.concatenate([limits.breakpoints, np.asarray(cusps)]))
+    else:
+        limits_bps = limits.breakpoints
     backward = [curve([s_end, sd_end], MIN, "final state")]
     bridges: list[Curve] = []
     points: list[SwitchPoint] = []
     extra: np.ndarray | None = None
     result = PhasePlaneResult("failed", "")
+    early: list[Curve] = []  # forward curves of singular points and cusps (kept)
     for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
-        found = find_switch_points(limits, s_start, s_end, extra=extra)
-        new = [p for p in found if all(abs(p.s - q.s) > 16 * _EPS * length for q in points)]
-        points = sorted(points + new, key=lambda p: p.s)
-        backward += [curve(start_states(p)[0], MIN, f"{p.kind} switch point") for p in new]
-        for p in new:
-            if p.kind == "singular":
-                (sa, va), (sb, vb) = start_states(p)
-                if va > 0 and vb > 0:
-                    bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
+        found = find_switch_points(limits, s_start, s_end, extra=extra, cusps=cusps)
+        new = [
+            p
+            for p in found
+            if all(abs(p.s - q.s) > 16 * _EPS * length or p.side != q.side for q in points)
+        ]
+        # singular points and cusps first: their curves (and bridges) are always needed
+        structural = [p for p in new if p.kind in ("singular", "cusp")]
+        for p in structural:
+            (sa, va), (sb, vb) = start_states(p)
+            if p.side <= 0:
+                backward.append(curve([sa, va], MIN, f"{p.kind} switch point"))
+            if p.kind == "singular" and va > 0 and vb > 0:
+                bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
+            elif p.kind == "cusp" and p.side < 0 and va > 0:
+                bridges.append(bridge_curve(limits, sa, va, p.s, p.sd, "cusp (arriving)"))
+            elif p.kind == "cusp" and p.side > 0 and vb > 0:
+                bridges.append(bridge_curve(limits, p.s, p.sd, sb, vb, "cusp (leaving)"))
+        early += [
+            curve([sb, vb], MAX, f"{p.kind} switch point", CurveSet(backward))
+            for p in structural
+            if p.side >= 0
+            for sb, vb in [start_states(p)[1]]
+        ]
+        # every extremal curve bounds the optimum from above (comparison principle): a
+        # candidate strictly above one of them is not on the optimum, and its curves are
+        # superfluous (round-off kinks where the MVC is practically infinite, say)
+        kept = list(structural)
+        for p in sorted((p for p in new if p.kind not in ("singular", "cusp")), key=lambda p: p.sd):
+            upper = float(CurveSet([c for c in backward + early if c.steps()]).velocity_at(p.s)[0])
+            if p.sd > upper * (1 + 1e-6):
+                continue
+            kept.append(p)
+            backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point"))
+        points = sorted(points + kept, key=lambda p: (p.s, p.side))
         meet = CurveSet(backward)
         forward = [curve([s_start, sd_start], MAX, "initial state", meet)]
-        forward += [curve(start_states(p)[1], MAX, f"{p.kind} switch point", meet) for p in points]
+        forward += [
+            curve(start_states(p)[1], MAX, f"{p.kind} switch point", meet)
+            for p in points
+            if p.side >= 0 and p.kind not in ("singular", "cusp")
+        ]
+        forward += early
         # a curve whose integration fails (its right-hand side blows up next to a singular
         # point, say) still bounds the optimum where it exists: only a gap in the envelope
         # makes it matter, and then its reason is reported
         curves = [c for c in backward + forward + bridges if c.steps()]
-        result, gap = _assemble(limits, curves, s_start, s_end, sd_start, sd_end, rtol, at)
+        result, gap = _assemble(limits, curves, s_start, s_end, sd_start, sd_end, rtol, at, cusps)
         result.switch_points = points
         if gap is None:
             return result
@@ -369,8 +408,10 @@ def _assemble(
     sd_end: float,
     rtol: float,
     at: Callable[[float], str],
+    cusps: list[float] | None = None,
 ) -> tuple[PhasePlaneResult, tuple[float, float] | None]:
-    """The optimal profile from the curves, or a failure; with the gap no curve covers."""
+    """The optimal profile from the curves, or a failure; with the gap no curve covers.
+    At ``cusps`` (q′ = 0) the profile may jump."""
     length = s_end - s_start
     pieces, gap = _envelope(curves, s_start, s_end, length)
     if gap is not None:
@@ -425,7 +466,8 @@ def _assemble(
     for (ia, _, sa), (ib, _, _) in itertools.pairwise(pieces):
         va = float(curves[ia].velocity_at(np.array([_clip_to(curves[ia], sa, length)]))[0])
         vb = float(curves[ib].velocity_at(np.array([_clip_to(curves[ib], sa, length)]))[0])
-        if not abs(va - vb) <= tol or not (va > tol and vb > tol):
+        jump_ok = any(abs(sa - x) <= 1e-9 * length for x in cusps or [])
+        if not (jump_ok or abs(va - vb) <= tol) or not (va > tol and vb > tol):
             stalled = [c for c in (curves[ia], curves[ib]) if c.end == "stall"]
             c = stalled[0] if stalled else curves[ia]
             s_x = float(c.end_y[0])
@@ -549,6 +591,24 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
         a = _active_at(left.curve, left.t_hi)
         b = _active_at(right.curve, right.t_lo)
         t = left.t_hi + left.offset
+        if b.order == 0 and right.curve.label.startswith("cusp"):
+            if a.order == 0:  # from the arriving half to the leaving half: one event
+                continue
+            k = arcs.index(right)
+            nxt = [x for x in arcs[k + 1 :] if _active_at(x.curve, x.t_lo).order != 0]
+            after = _active_at(nxt[0].curve, nxt[0].t_lo) if nxt else b
+            out.append(
+                (
+                    t + (right.t_hi - right.t_lo)
+                    if right.curve.label.endswith("(arriving)")
+                    else t,
+                    float(right.s_hi) if right.curve.label.endswith("(arriving)") else left.s_hi,
+                    "cusp",
+                    "the path reverses in joint space (q′ = 0): the joints come to rest and "
+                    f"the path velocity may jump ({a.label(limits)} → {after.label(limits)})",
+                )
+            )
+            continue
         if b.order == 0:  # entering the bridge through a singular point: one event for both
             after = (
                 _active_at(arcs[arcs.index(right) + 1].curve, 0.0)

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..limits.base import ProjectedLimits
+from ..limits.base import Coefficients, ProjectedLimits
 from .curves import safe_evaluate
 from .rows import acceleration_bounds, max_velocity
 
-__all__ = ["SwitchPoint", "boundary_profile", "find_switch_points"]
+__all__ = ["SwitchPoint", "boundary_profile", "find_cusps", "find_switch_points"]
 
 FloatArray = NDArray[np.float64]
 _EPS = float(np.finfo(float).eps)
@@ -43,6 +43,9 @@ class SwitchPoint:
     detail: str = ""
     sdd: float = float("nan")
     """For singular points: the path acceleration of the optimal trajectory through it."""
+    side: int = 0
+    """For a cusp (``kind == "cusp"``): ``-1`` the half arriving from smaller ``s``, ``+1``
+    the half leaving towards larger ``s``; ``0`` otherwise."""
 
 
 @dataclass
@@ -118,8 +121,116 @@ def _bisect(pred: object, a: float, b: float) -> float:
     return 0.5 * (a + b)
 
 
+def _static_cap(co: Coefficients, lo: FloatArray, hi: FloatArray) -> tuple[float, int]:
+    """At a point where every row's ``a`` vanishes: the largest ``ṡ`` with
+    ``lo ≤ b ṡ² + d ṡ + c ≤ hi`` for every row (``b, c, d`` from ``co``'s first point), and the
+    row at its bound there (``-1`` if none binds: ``inf``, or ``nan`` if no ``ṡ`` is)."""
+    b, c, d = co.b[0], co.c[0], co.d[0]
+    candidates = [0.0]
+    for k in range(b.size):
+        for bound in (lo[k], hi[k]):
+            if not np.isfinite(bound):
+                continue
+            roots = np.roots([b[k], d[k], c[k] - bound]) if b[k] or d[k] else np.zeros(0)
+            candidates += [float(r.real) for r in roots if abs(r.imag) == 0 and r.real > 0]
+
+    def ok(v: float) -> bool:
+        f = b * v * v + d * v + c
+        tol = 1e-9 * (np.abs(b) * v * v + np.abs(d) * v + np.abs(c) + np.abs(hi - lo) + 1e-300)
+        return bool(np.all((f >= lo - tol) & (f <= hi + tol)))
+
+    feasible = [v for v in candidates if ok(v)]
+    if not feasible:
+        return float("nan"), -1
+    v = max(feasible)
+    if ok(2 * v + 1.0) and ok(4 * v + 1e6):  # nothing bounds ṡ there
+        return float("inf"), -1
+    f = b * v * v + d * v + c
+    gap = np.minimum(np.abs(f - lo), np.abs(f - hi)) / (
+        np.abs(b) * v * v + np.abs(d) * v + np.abs(c) + 1e-300
+    )
+    return v, int(np.argmin(gap))
+
+
+def _cusp_halves(limits: ProjectedLimits, s: float, h: float) -> list[SwitchPoint]:
+    """The two halves of a *cusp*, where the path's tangent ``q′`` vanishes (a joint-space
+    reversal; PCHIP knots where every joint turns).  Every row's ``a = 0`` there, so the
+    joints rest and ``ṡ`` may jump at no cost: each side arrives at / leaves with its own
+    largest admissible ``ṡ`` (the static bound from that side's ``b, c, d``, which jump where
+    ``q″`` does) and its own crossing slope (L'Hôpital with one-sided differences)."""
+    out: list[SwitchPoint] = []
+    for side in (-1, 1):
+        pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
+        co = safe_evaluate(limits, pts)
+        v, k = _static_cap(co, limits.lo, limits.hi)
+        cap = float(co.velocity_cap()[0])
+        if not np.isfinite(v) or not v > 0 or k < 0 or cap < v:
+            continue
+        row = [getattr(co, f)[:, k] for f in ("a", "b", "c", "d")]
+        da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
+        denom = da / 2 + float(row[1][0]) + float(row[3][0]) / (2 * v)
+        if not denom:
+            continue
+        xp = -(db * v * v + dd * v + dc) / denom
+        name = "arriving" if side < 0 else "leaving"
+        out.append(
+            SwitchPoint(
+                s,
+                v,
+                "cusp",
+                f"the path reverses in joint space (q′ = 0); {name} at the {limits.names[k]} bound",
+                sdd=float(xp / 2),
+                side=side,
+            )
+        )
+    return out
+
+
+def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[float]:
+    """Interior parameters where the path's tangent ``q′`` vanishes in every coordinate
+    (to 1e-9 of each coordinate's largest ``|q′|``): common roots of the coordinates' ``q′``,
+    found on a sampling that includes the breakpoints and refined by Brent's method."""
+    from scipy.optimize import brentq
+
+    length = s_end - s_start
+    grid = np.unique(np.concatenate([np.linspace(s_start, s_end, 1001), limits.breakpoints]))
+    grid = grid[(grid >= s_start) & (grid <= s_end)]
+    dq = limits.path.evaluate(grid)[1]
+    scale = np.max(np.abs(dq), axis=0)
+    moving = np.nonzero(scale > 0)[0]
+    if moving.size == 0:
+        return []
+    candidates: list[float] = []
+    for j in moving:
+        col = dq[:, j]
+        candidates += [float(x) for x in grid[1:-1][col[1:-1] == 0]]
+        for i in np.nonzero(np.sign(col[:-1]) * np.sign(col[1:]) < 0)[0]:
+            candidates.append(
+                float(
+                    brentq(
+                        lambda x, j=j: float(limits.path.evaluate(np.array([x]))[1][0, j]),
+                        grid[i],
+                        grid[i + 1],
+                        xtol=4 * _EPS * max(abs(grid[i]), length),
+                    )
+                )
+            )
+    out: list[float] = []
+    for x in sorted(candidates):
+        if not s_start < x < s_end or (out and x - out[-1] <= 1e3 * _EPS * length):
+            continue
+        tangent = np.abs(limits.path.evaluate(np.array([x]))[1][0])
+        if np.all(tangent <= 1e-9 * scale):
+            out.append(x)
+    return out
+
+
 def _singular_points(
-    limits: ProjectedLimits, grid: FloatArray, s_start: float, s_end: float
+    limits: ProjectedLimits,
+    grid: FloatArray,
+    s_start: float,
+    s_end: float,
+    cusps: list[float] | None = None,
 ) -> list[SwitchPoint]:
     """Zero-inertia points: a row's ``a_k(s)`` vanishes where the MVC is set by that row alone
     (``lo ≤ b_k ṡ² + d_k ṡ + c_k ≤ hi``).  The optimal trajectory crosses them with the slope
@@ -131,6 +242,9 @@ def _singular_points(
     co = safe_evaluate(limits, grid)
     out: list[SwitchPoint] = []
     h = 1e-5 * length
+    cusps = [] if cusps is None else cusps
+    for x in cusps:
+        out += _cusp_halves(limits, x, h)
     # a row's inertia a_k relative to its bound: how much of the bound a unit of s̈ takes;
     # comparable between rows, so a row that is round-off everywhere (a joint that does not
     # move along the path) is told from a genuine zero crossing
@@ -158,6 +272,8 @@ def _singular_points(
             )
         for root in roots:
             if not s_start + 2 * h < root < s_end - 2 * h:
+                continue
+            if any(abs(root - x) <= 1e-9 * length for x in cusps):
                 continue
             prof = boundary_profile(limits, np.array([root]))
             v = float(prof.value[0])
@@ -192,8 +308,10 @@ def find_switch_points(
     *,
     samples: int = 1000,
     extra: FloatArray | None = None,
+    cusps: list[float] | None = None,
 ) -> list[SwitchPoint]:
-    """All candidate switch points on ``[s_start, s_end]`` (see the module docstring)."""
+    """All candidate switch points on ``[s_start, s_end]`` (see the module docstring);
+    ``cusps`` from :func:`find_cusps`."""
     from scipy.optimize import brentq
 
     length = s_end - s_start
@@ -274,12 +392,16 @@ def find_switch_points(
                 add(root, "velocity")
     for bp in limits.breakpoints:
         add(float(bp), "breakpoint")
-    out += _singular_points(limits, grid, s_start, s_end)
-    # at coinciding candidates keep the singular one (it carries the crossing slope)
-    out.sort(key=lambda p: (p.s, p.kind != "singular"))
+    out += _singular_points(limits, grid, s_start, s_end, cusps)
+    # at coinciding candidates keep the singular one (it carries the crossing slope); a
+    # cusp replaces every other candidate at its parameter
+    out = [p for p in out if p.kind == "cusp" or not any(p.s == x for x in cusps or [])]
+    out.sort(key=lambda p: (p.s, p.kind not in ("singular", "cusp"), p.side))
     unique: list[SwitchPoint] = []
     for p in out:
-        if not unique or abs(p.s - unique[-1].s) > 1e3 * _EPS * max(abs(p.s), length):
+        if p.kind == "cusp" and unique and unique[-1].kind == "cusp" and p.s == unique[-1].s:
+            unique.append(p)  # its other half
+        elif not unique or abs(p.s - unique[-1].s) > 1e3 * _EPS * max(abs(p.s), length):
             unique.append(p)
         elif p.kind == "singular" and unique[-1].kind != "singular":
             unique[-1] = p

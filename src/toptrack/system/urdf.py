@@ -12,7 +12,11 @@ taken by its angle.  The base is fixed.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import contextlib
+import os
+import sys
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -67,9 +71,14 @@ class UrdfSystem(System):
         if not path.is_file():
             raise SchemaError(field, "no such URDF file", str(urdf))
         try:
-            full = pin.buildModelFromUrdf(str(path))
+            with _quiet_stderr() as noise:
+                full = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as exc:
             reason = str(exc).strip().splitlines()[0] if str(exc).strip() else "parse error"
+            # urdfdom's own message (which line), without its source location
+            detail = " ".join(noise.read().split()).split(" at line ")[0]
+            if detail:
+                reason += f"; {detail}"
             raise SchemaError(field, f"is not a valid URDF file ({reason})", str(urdf)) from None
         self.urdf = path
         self.name = name or path.stem
@@ -297,3 +306,34 @@ class UrdfSystem(System):
 
     tool_frame: str = ""
     """The default tool frame (shipped robots), for Cartesian paths."""
+
+
+class _Captured:
+    def __init__(self) -> None:
+        self.text = ""
+
+    def read(self) -> str:
+        return self.text
+
+
+@contextlib.contextmanager
+def _quiet_stderr() -> Iterator[_Captured]:
+    """Capture what C++ libraries (urdfdom) write to file descriptor 2 while loading, so a bad
+    file gives one clear error line instead of a parser's dump on the terminal."""
+    captured = _Captured()
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stderr (captured by a harness)
+        yield captured
+        return
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), fd)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, fd)
+            os.close(saved)
+            tmp.seek(0)
+            captured.text = tmp.read().decode("utf-8", "replace")
