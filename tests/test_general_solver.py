@@ -151,3 +151,37 @@ def test_spline_problem_is_deterministic_and_converges_monotonically() -> None:
     errors = [abs(t - times[-1]) for t in times[:-1]]
     assert errors[0] >= errors[1] >= errors[2]
     assert errors[2] < 1e-9 * times[-1]
+
+
+def test_a_curve_landing_on_a_knot_through_round_off_does_not_chatter() -> None:
+    """A curve's state is relative to its origin; landing on a knot k sets σ = k − origin, and
+    origin + σ can round to just past k (here origin = 0.7713737889711537, k = 0.05 rounds
+    above k).  The curve then saw the same knot ahead again and added empty pieces until
+    'chattering' (a UR5 with drives took 164 s to fail so).  Regression: it passes the knot."""
+    from toptrack.solver.curves import MIN, integrate_curve
+
+    origin, knot = 0.7713737889711537, 0.05
+    assert origin + (knot - origin) > knot  # the round-off this is about
+    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
+    path = SplinePath(
+        np.array([[0.0, 0.0], [0.05, 0.02], [1.0, 0.3]]),
+        knots=[0.0, knot, 1.0],
+        coordinates=system.coordinates,
+    )
+    limits = toptrack.Problem(system, path, [AccelerationLimit([1.0, 1.0])]).projected_limits()
+    assert knot in limits.breakpoints
+    curve = integrate_curve(
+        limits,
+        0.0,
+        [origin, 0.05],
+        MIN,
+        -1,
+        0.0,
+        method="verner98",
+        rtol=1e-10,
+        atol=np.array([1e-10, 1e-10]),
+        breakpoints=limits.breakpoints,
+        max_pieces=50,
+    )
+    assert curve.end in ("path_end", "mvc", "stall"), curve.end_detail
+    assert curve.s_range()[0] < knot

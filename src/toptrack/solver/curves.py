@@ -605,13 +605,15 @@ def integrate_curve(
     if active is None:
         return finish("infeasible", t, y, reason)
     zero_pieces = 0
+    knot: float | None = None  # the breakpoint the curve sits on (origin + σ may round off it)
     while True:
-        rhs = PhaseRhs(limits, active, origin, _window(bps, origin + float(y[0]), direction))
+        s_now = origin + float(y[0]) if knot is None else knot
+        rhs = PhaseRhs(limits, active, origin, _window(bps, s_now, direction))
         piece = Piece(active, rhs)
         pieces.append(piece)
         if len(pieces) > max_pieces:
             return finish("failed", t, y, "too many changes of the active limit (chattering)")
-        ev = _Events(limits, rhs, direction, s_limit, meet, next_breakpoint(origin + y[0]))
+        ev = _Events(limits, rhs, direction, s_limit, meet, next_breakpoint(s_now))
         try:
             stepper = make_stepper(method, rhs, t, y, direction, rtol, atol, first_step)
         except IntegrationFailure as exc:
@@ -640,9 +642,12 @@ def integrate_curve(
             spec = ev.specs[index]
             first_step = stepper.last_step_size or None
             if spec.kind == "breakpoint":
-                y_e[0] = spec.value - origin  # land exactly on the knot
+                y_e[0] = spec.value - origin  # land on the knot (to round-off of origin)
                 t, y = t_e, y_e
+                knot = float(spec.value)
                 break
+            if t_e != step.t0:
+                knot = None  # the curve has moved off the knot
             new, end, detail = _classify(limits, rhs, spec, y_e, mode, direction)
             if new is None and end == "" and spec.kind in ("stall", "path_end", "meet"):
                 end = {"stall": "stall", "path_end": "path_end", "meet": "met"}[spec.kind]
