@@ -53,12 +53,17 @@ _LAZY: dict[str, tuple[str, str]] = {
     "CallablePath": ("toptrack.path.explicit", "CallablePath"),
     "UrdfSystem": ("toptrack.system.urdf", "UrdfSystem"),
     "cartesian_path": ("toptrack.path.cartesian", "cartesian_path"),
+    "DriveModel": ("toptrack.system.drive", "DriveModel"),
+    "VoltageLimit": ("toptrack.limits.drive", "VoltageLimit"),
+    "CurrentLimit": ("toptrack.limits.drive", "CurrentLimit"),
 }
 
 __all__ = [
     "AccelerationLimit",
     "CallablePath",
     "CallableSystem",
+    "CurrentLimit",
+    "DriveModel",
     "DynamicsError",
     "EndPoint",
     "Event",
@@ -83,6 +88,7 @@ __all__ = [
     "ToptrackError",
     "UrdfSystem",
     "VelocityLimit",
+    "VoltageLimit",
     "cartesian_path",
     "load",
     "loads",

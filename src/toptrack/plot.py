@@ -1,4 +1,5 @@
-"""Figures: the phase plane (seed paper Fig. 3) and the generalized forces (Fig. 5a/5b).
+"""Figures: the phase plane (seed paper Fig. 3) and the generalized forces (Fig. 5a/5b); with
+DC drives also each drive's voltage, back-EMF and current.
 
 matplotlib is an optional dependency (``pip install 'toptrack[plot]'``); it is imported only
 here, and only the object-oriented API is used (no global pyplot state).
@@ -30,6 +31,36 @@ def _curve_points(curve: Any, path: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(xs), np.concatenate(ys)
 
 
+def _drive_panels(solution: Solution, samples: Any, bounds: dict[str, Any], axes: Any) -> None:
+    """Per joint: the drive voltage U (with ±U_max), the back-EMF k_e N q̇, and on a second
+    axis the armature current i (with ±I_max)."""
+    coords = solution.problem.system.coordinates
+    for j, ax in enumerate(axes):
+        ax.plot(samples.t, samples.voltage[:, j], color="C0", label=f"U{j + 1} [V]")
+        ax.plot(samples.t, samples.back_emf[:, j], color="C2", ls="--", label="back-EMF [V]")
+        lo, hi = bounds.get(f"U{j + 1}", (-np.inf, np.inf))
+        for b in (lo, hi):
+            if np.isfinite(b):
+                ax.axhline(b, color="C3", ls="--", lw=0.8)
+        ax.set_ylabel(f"drive {j + 1} ({coords[j]}) [V]")
+        ax.grid(alpha=0.3)
+        twin = ax.twinx()
+        twin.plot(samples.t, samples.current[:, j], color="C1", label=f"I{j + 1} [A]")
+        lo, hi = bounds.get(f"I{j + 1}", (-np.inf, np.inf))
+        top = float(np.max(np.abs(samples.current[:, j]), initial=0.0))
+        for b in (lo, hi):
+            if np.isfinite(b):
+                twin.axhline(b, color="C1", ls=":", lw=0.8)
+                top = max(top, abs(float(b)))
+        if top > 0:
+            twin.set_ylim(-1.1 * top, 1.1 * top)
+        twin.set_ylabel("current [A]")
+        lines = ax.get_lines()[:2] + twin.get_lines()[:1]
+        ax.legend(lines, [ln.get_label() for ln in lines], fontsize=8, loc="upper right")
+        for e in solution.events:
+            ax.axvline(e.t, color="0.6", ls=":", lw=0.8)
+
+
 def plot_solution(solution: Solution, filename: str, *, title: str | None = None) -> None:
     """Draw the phase plane and each ``Q_j(t)`` with ``±C_j``; write ``filename`` (PNG, PDF,
     SVG by extension)."""
@@ -43,9 +74,11 @@ def plot_solution(solution: Solution, filename: str, *, title: str | None = None
     problem = solution.problem
     path = problem.path
     n = problem.system.n
-    fig = Figure(figsize=(9.0, 3.0 + 2.2 * n), layout="constrained")
+    drives = problem.drives
+    rows = 1 + n + (n if drives is not None else 0)
+    fig = Figure(figsize=(9.0, 3.0 + 2.2 * (rows - 1)), layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(1 + n, 1)
+    axes = fig.subplots(rows, 1)
     ax = axes[0]
     name = path.progress_name
     drawn: set[int] = set()
@@ -107,6 +140,8 @@ def plot_solution(solution: Solution, filename: str, *, title: str | None = None
                 axj.axvline(e.t, color="0.6", ls=":", lw=0.8)
             axj.set_ylabel(f"Q{j + 1} ({problem.system.coordinates[j]})")
             axj.grid(alpha=0.3)
+        if drives is not None:
+            _drive_panels(solution, samples, bounds, axes[1 + n :])
         axes[-1].set_xlabel("t [s]")
     ext = os.path.splitext(filename)[1].lower().lstrip(".") or "png"
     if ext not in ("png", "pdf", "svg"):

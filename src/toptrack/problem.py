@@ -56,6 +56,7 @@ class Problem:
                 raise InputError(f"limits[{k}]", "must be a toptrack Limit", type(limit).__name__)
             limit.row_names(self.system)  # validates sizes against the system
         self.limits = limits
+        self._check_drives()
         for label in ("start_velocity", "end_velocity"):
             value = getattr(self, label)
             if (
@@ -88,6 +89,35 @@ class Problem:
             if isinstance(limit, ForceLimit) and limit.has_friction:
                 return limit
         return None
+
+    @property
+    def drives(self) -> Any:
+        """The DC drive model of the problem's voltage/current limits (``None`` without)."""
+        from .limits.drive import DriveLimit
+
+        for limit in self.limits:
+            if isinstance(limit, DriveLimit):
+                return limit.drives
+        return None
+
+    def _check_drives(self) -> None:
+        from .limits.drive import DriveLimit
+
+        models = [lim.drives for lim in self.limits if isinstance(lim, DriveLimit)]
+        if not models:
+            return
+        if any(not m.same_as(models[0]) for m in models[1:]):
+            raise InputError(
+                "limits", "voltage and current limits must share one drive model", len(models)
+            )
+        fl = self.friction_limit
+        if fl is not None:
+            raise InputError(
+                fl._friction_fields[0] if fl.viscous is not None else fl._friction_fields[1],
+                "with DC drives, give the friction in the drive model "
+                "(drives: viscous_friction, coulomb_friction)",
+                "friction on the torque limit",
+            )
 
     def projected_limits(self) -> ProjectedLimits:
         """The limits projected on the path (what the phase-plane solver sees)."""

@@ -73,7 +73,11 @@ class Solution:
         if result.status == "optimal" and result.time_law is not None:
             fl = problem.friction_limit
             self.trajectory = Trajectory(
-                problem.system, path, result.time_law, None if fl is None else fl.friction
+                problem.system,
+                path,
+                result.time_law,
+                None if fl is None else fl.friction,
+                drives=problem.drives,
             )
             self.duration = result.time_law.duration
             self.events = self._events()
@@ -128,7 +132,11 @@ class Solution:
         )
         fl = p.friction_limit
         friction = None if fl is None else fl.friction
-        sim = simulate(p.system, p.path, traj, simulation_rtol, friction) if simulation else None
+        sim = (
+            simulate(p.system, p.path, traj, simulation_rtol, friction, p.drives)
+            if simulation
+            else None
+        )
         checks = Checks(viol, rel, resid, count, sim, worst, cartesian_deviation=cartesian)
         q = p.path.evaluate(np.linspace(p.path.s_start, p.path.s_end, 65))[0]
         size = float(np.max(np.linalg.norm(q - q[0], axis=1)))  # largest excursion
@@ -210,8 +218,13 @@ class Solution:
                 )
             if c.simulation is not None:
                 sim = c.simulation
+                what = (
+                    "the equations of motion with the drive equations (voltages as controls)"
+                    if self.problem.drives is not None
+                    else "the equations of motion"
+                )
                 lines.append(
-                    "simulation of the equations of motion: path residual "
+                    f"simulation of {what}: path residual "
                     f"{sim.max_path_residual:.3g}, deviation {sim.max_deviation:.3g}, final "
                     f"position error {sim.final_position_error:.3g}, final velocity "
                     f"{sim.final_velocity_error:.3g}"

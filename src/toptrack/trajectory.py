@@ -13,6 +13,7 @@ from .errors import InputError
 from .path.base import Path
 from .solver.time_law import TimeLaw
 from .system.base import System
+from .system.drive import DriveModel
 
 __all__ = ["Samples", "Trajectory"]
 
@@ -26,7 +27,9 @@ class Samples:
     ``t`` (s); ``q`` (rad or m), ``qd = q̇``, ``qdd = q̈`` (``(N, n)``); ``force`` the actuator
     forces (N or N m, ``(N, n)``): the generalized forces ``Q = M q̈ + h + g`` plus the friction
     of the problem's force limits, if any; ``s``, ``sd``, ``sdd`` the path parameter and its
-    derivatives; ``progress`` the user's progress value σ.
+    derivatives; ``progress`` the user's progress value σ.  With DC drives (seed §6),
+    ``force`` is the link torque τ the gears deliver, and ``voltage`` (V), ``current`` (A) and
+    ``back_emf`` (V) are the drives' (``None`` without drives).
     """
 
     t: FloatArray
@@ -39,6 +42,9 @@ class Samples:
     sdd: FloatArray
     progress: FloatArray
     coordinates: tuple[str, ...]
+    voltage: FloatArray | None = None
+    current: FloatArray | None = None
+    back_emf: FloatArray | None = None
 
     @property
     def Q(self) -> FloatArray:
@@ -46,7 +52,8 @@ class Samples:
         return self.force
 
     def columns(self) -> tuple[list[str], FloatArray]:
-        """Header and table ``t, q…, q̇…, q̈…, Q…`` (for CSV)."""
+        """Header and table ``t, q…, q̇…, q̈…, Q…`` (for CSV), then with drives the voltages
+        ``U…``, currents ``I…`` and back-EMFs ``E…``."""
         names = list(self.coordinates)
         header = (
             ["t"]
@@ -55,8 +62,12 @@ class Samples:
             + [f"{c}_ddot" for c in names]
             + [f"Q_{c}" for c in names]
         )
-        table = np.column_stack([self.t, self.q, self.qd, self.qdd, self.force])
-        return header, table
+        parts = [self.t, self.q, self.qd, self.qdd, self.force]
+        for prefix, values in (("U", self.voltage), ("I", self.current), ("E", self.back_emf)):
+            if values is not None:
+                header += [f"{prefix}_{c}" for c in names]
+                parts.append(values)
+        return header, np.column_stack(parts)
 
 
 class Trajectory:
@@ -68,8 +79,10 @@ class Trajectory:
         path: Path,
         time_law: TimeLaw,
         friction: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
+        drives: DriveModel | None = None,
     ):
         self.friction = friction
+        self.drives = drives
         self.system = system
         self.path = path
         self.time_law = time_law
@@ -93,9 +106,32 @@ class Trajectory:
         force = self.system.inverse_dynamics(q, qd, qdd)
         if self.friction is not None:  # Coulomb friction opposes the direction of motion q′
             force = force + self.friction(qd, dq)
+        drive: dict[str, FloatArray] = {}
+        if self.drives is not None:  # Coulomb friction takes the sign of the motion q′
+            drive = {
+                "voltage": self.drives.voltage(force, qd, qdd, sign_of=dq),
+                "current": self.drives.current(force, qd, qdd, sign_of=dq),
+                "back_emf": self.drives.back_emf(qd),
+            }
         return Samples(
-            tt, q, qd, qdd, force, s, sd, sdd, self.path.progress(s), tuple(self.system.coordinates)
+            tt,
+            q,
+            qd,
+            qdd,
+            force,
+            s,
+            sd,
+            sdd,
+            self.path.progress(s),
+            tuple(self.system.coordinates),
+            **drive,
         )
+
+    def tangent(self, t: ArrayLike) -> FloatArray:
+        """The path tangent ``q′`` at times ``t`` (``(N, n)``; the direction the motion moves
+        in, defined at rest points too)."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        return self._path_at(tt, self.time_law.evaluate(tt)[0])[1]
 
     def _path_at(self, t: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``q, q′, q″`` at ``s(t)``; on a path with stops, from the piece the motion is on

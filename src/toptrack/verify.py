@@ -148,12 +148,13 @@ def dense_check(
     """Largest limit violations and path residual on a dense resampling of the trajectory."""
     t = dense_times(trajectory, points_per_step)
     motion = trajectory.evaluate(t)
+    direction = trajectory.tangent(t)  # q′: the direction of motion, also at rest points
     violations: dict[str, float] = {}
     relative: dict[str, float] = {}
     worst: dict[str, dict[str, Any]] = {}
     for limit in limits:
         lo, hi = limit.bounds(system)
-        value = limit.quantity(system, motion.q, motion.qd, motion.qdd)
+        value = limit.quantity(system, motion.q, motion.qd, motion.qdd, direction)
         over = np.maximum(value - hi, lo - value)
         # an infinite bound gives −inf (never violated); a NaN sample is a violation
         over = np.where(np.isnan(value), np.inf, np.where(np.isnan(over), -np.inf, over))
@@ -193,10 +194,15 @@ def simulate(
     trajectory: Trajectory,
     rtol: float = 1e-12,
     friction: Any = None,
+    drives: Any = None,
 ) -> SimulationReport:
     """Integrate ``q̈ = FD(q, q̇, τ(t) − friction)`` with the computed actuator forces ``τ(t)``
     from the initial state.  Coulomb friction takes the sign of the planned joint velocity
-    (the simulated one would chatter at reversals); viscous friction uses the simulated one."""
+    (the simulated one would chatter at reversals); viscous friction uses the simulated one.
+
+    With DC ``drives`` the controls are the planned drive voltages ``U(t)``, and the drive
+    equations are integrated with the link dynamics: ``(M + N²J) q̈ = N k_t (U − k_e N q̇)/R
+    − N²B q̇ − F sign(q̇) − h − g`` (back-EMF and viscous friction from the simulated q̇)."""
     from scipy.integrate import solve_ivp
 
     n = system.n
@@ -214,6 +220,10 @@ def simulate(
 
     def rhs(tau: float, y: FloatArray) -> FloatArray:
         motion = trajectory.evaluate(np.array([origin + tau]))
+        if drives is not None:
+            assert motion.voltage is not None
+            acc = drives.forward(system, y[:n], y[n:], motion.voltage[0], sign_of=motion.qd[0])
+            return np.concatenate([y[n:], acc])
         force = motion.force[0]
         if friction is not None:
             force = force - friction(y[n:], motion.qd[0])

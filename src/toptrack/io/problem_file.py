@@ -87,10 +87,24 @@ SCHEMA: dict[str, Any] = {
             "acceleration": (False, None),
             "viscous_friction": (False, None),
             "coulomb_friction": (False, None),
+            "voltage": (False, None),
+            "current": (False, None),
             "linear": (
                 False,
                 {"matrix": (True, None), "lower": (True, None), "upper": (True, None)},
             ),
+        },
+    ),
+    "drives": (
+        False,
+        {
+            "gear_ratio": (True, None),
+            "torque_constant": (True, None),
+            "resistance": (True, None),
+            "rotor_inertia": (False, None),
+            "back_emf_constant": (False, None),
+            "viscous_friction": (False, None),
+            "coulomb_friction": (False, None),
         },
     ),
     "solver": (
@@ -181,7 +195,8 @@ def problem_from_dict(data: Any, *, source: str = "") -> Problem:
 
     pathd = data["path"]
     path = _path(pathd, system, params)
-    limits = _limits(data["limits"], params, system)
+    drives = _drives(data["drives"], params, system.n) if data.get("drives") else None
+    limits = _limits(data["limits"], params, system, drives)
     solver = data.get("solver") or {}
     metadata: dict[str, object] = {"source": source}
     if solver.get("rtol") is not None:
@@ -420,7 +435,26 @@ def _from_model(system: Any, key: str) -> list[float]:
     return [float(v) for v in values]
 
 
-def _limits(limd: Mapping[str, Any], params: Mapping[str, float], system: Any) -> list[Any]:
+def _drives(drd: Mapping[str, Any], params: Mapping[str, float], n: int) -> Any:
+    """The ``drives:`` section: per-joint lists (or one value for all joints)."""
+    from ..system.drive import DriveModel
+
+    values: dict[str, Any] = {}
+    for key, raw in drd.items():
+        if raw is None:
+            continue
+        field = f"drives.{key}"
+        if isinstance(raw, list):
+            values[key] = _numbers(raw, field, params)
+        else:
+            values[key] = evaluate_number(raw, field, params)
+    return DriveModel.create(n, "drives", **values)
+
+
+def _limits(
+    limd: Mapping[str, Any], params: Mapping[str, float], system: Any, drives: Any = None
+) -> list[Any]:
+    from ..limits.drive import CurrentLimit, VoltageLimit
     from ..limits.force import ForceLimit, LinearForceLimit
     from ..limits.kinematic import AccelerationLimit, VelocityLimit
 
@@ -456,6 +490,29 @@ def _limits(limd: Mapping[str, Any], params: Mapping[str, float], system: Any) -
         limits.append(VelocityLimit(velocity))
     if (acceleration := vector("acceleration")) is not None:
         limits.append(AccelerationLimit(acceleration))
+    for key, cls in (("voltage", VoltageLimit), ("current", CurrentLimit)):
+        if (values := vector(key)) is None:
+            continue
+        if drives is None:
+            raise SchemaError(
+                f"limits.{key}", "needs a drives: section (the DC drive parameters)", limd[key]
+            )
+        limits.append(cls(drives, values))
+    if drives is not None and not any(isinstance(x, VoltageLimit | CurrentLimit) for x in limits):
+        raise SchemaError(
+            "drives",
+            "only act through voltage: or current: limits: give one of them",
+            None,
+            show_value=False,
+        )
+    if drives is not None and (viscous is not None or coulomb is not None):
+        which = "viscous_friction" if viscous is not None else "coulomb_friction"
+        raise SchemaError(
+            f"limits.{which}",
+            "with drives:, give the friction in the drive model (drives.viscous_friction, "
+            "drives.coulomb_friction)",
+            limd[which],
+        )
     if limd.get("linear") is not None:
         lin = limd["linear"]
         rows = _list(lin, "matrix", "limits.linear.matrix")
@@ -470,7 +527,8 @@ def _limits(limd: Mapping[str, Any], params: Mapping[str, float], system: Any) -
     if not limits:
         raise SchemaError(
             "limits",
-            "needs at least one limit (force:, torque:, velocity:, acceleration:, linear:)",
+            "needs at least one limit (force:, torque:, velocity:, acceleration:, voltage:, "
+            "current:, linear:)",
             dict(limd),
         )
     return limits

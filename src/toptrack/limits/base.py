@@ -79,11 +79,21 @@ class Limit(ABC):
         """Constant ``(lo, hi)`` of each row (``±inf`` where unbounded)."""
 
     @abstractmethod
-    def quantity(self, system: System, q: FloatArray, v: FloatArray, acc: FloatArray) -> FloatArray:
+    def quantity(
+        self,
+        system: System,
+        q: FloatArray,
+        v: FloatArray,
+        acc: FloatArray,
+        direction: FloatArray | None = None,
+    ) -> FloatArray:
         """The bounded quantity computed directly from the motion ``(q, q̇, q̈)``.
 
         Used by the independent verification of a result: it must not go through the
-        projected coefficients.
+        projected coefficients.  ``direction`` (``(N, n)``, optional) is the direction of the
+        motion (the path tangent q′): Coulomb friction takes its sign where ``q̇ = 0`` (at a
+        rest point static friction may take any value up to F, and the motion uses F in the
+        direction it moves off).
         """
 
     def breakpoints(self, system: System, path: Path) -> FloatArray:

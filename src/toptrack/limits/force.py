@@ -100,8 +100,16 @@ class ForceLimit(SecondOrderLimit):
             c = c + self.coulomb * np.sign(dq)
         return a, b, c, d
 
-    def quantity(self, system: System, q: FloatArray, v: FloatArray, acc: FloatArray) -> FloatArray:
-        return system.inverse_dynamics(q, v, acc) + self.friction(v)
+    def quantity(
+        self,
+        system: System,
+        q: FloatArray,
+        v: FloatArray,
+        acc: FloatArray,
+        direction: FloatArray | None = None,
+    ) -> FloatArray:
+        sign_of = v if direction is None else np.where(v != 0, v, direction)
+        return system.inverse_dynamics(q, v, acc) + self.friction(v, sign_of)
 
     @property
     def has_friction(self) -> bool:
@@ -196,6 +204,13 @@ class LinearForceLimit(SecondOrderLimit):
         w = self.matrix.T
         return a @ w, b @ w, c @ w, np.zeros((len(q), self.matrix.shape[0]))
 
-    def quantity(self, system: System, q: FloatArray, v: FloatArray, acc: FloatArray) -> FloatArray:
+    def quantity(
+        self,
+        system: System,
+        q: FloatArray,
+        v: FloatArray,
+        acc: FloatArray,
+        direction: FloatArray | None = None,
+    ) -> FloatArray:
         out: FloatArray = system.inverse_dynamics(q, v, acc) @ self.matrix.T
         return out

@@ -36,7 +36,14 @@ class VelocityLimit(FirstOrderLimit):
     ) -> tuple[FloatArray, FloatArray]:
         return dq.copy(), ddq.copy()
 
-    def quantity(self, system: System, q: FloatArray, v: FloatArray, acc: FloatArray) -> FloatArray:
+    def quantity(
+        self,
+        system: System,
+        q: FloatArray,
+        v: FloatArray,
+        acc: FloatArray,
+        direction: FloatArray | None = None,
+    ) -> FloatArray:
         return v.copy()
 
 
@@ -63,5 +70,12 @@ class AccelerationLimit(SecondOrderLimit):
         zero = np.zeros_like(dq)
         return dq.copy(), ddq.copy(), zero, zero
 
-    def quantity(self, system: System, q: FloatArray, v: FloatArray, acc: FloatArray) -> FloatArray:
+    def quantity(
+        self,
+        system: System,
+        q: FloatArray,
+        v: FloatArray,
+        acc: FloatArray,
+        direction: FloatArray | None = None,
+    ) -> FloatArray:
         return acc.copy()
