@@ -202,3 +202,53 @@ def test_pchip_cusps_of_a_double_pendulum_under_torque_limits() -> None:
     assert sol.checks is not None and sol.checks.passed
     assert sum(e.kind == "cusp" for e in sol.events) == 2
     assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)
+
+
+def test_a_pchip_knot_where_one_joint_turns_under_velocity_and_acceleration_limits() -> None:
+    """PCHIP through waypoints where joint 2 alone turns at the first interior knot: q2′ = 0
+    there while q2″ jumps, so the acceleration row of joint 2 has zero inertia exactly on a
+    curvature jump (a singular point whose two sides differ), and the velocity-limit curve of
+    joint 2 goes to infinity there.  It left a gap in the envelope (status failed).  Expected
+    value: the fine-grid reference, with rows written out here for the two-link arm
+    (M = [[3 + 2 cos q2, 1 + cos q2], [1 + cos q2, 1]], its Christoffel terms, gravity
+    9.81 (2 sin q1 + sin(q1 + q2))) on scipy's PchipInterpolator."""
+    arm = TensorSystem(
+        ["q1", "q2"],
+        [["3 + 2*cos(q2)", "1 + cos(q2)"], ["1 + cos(q2)", "1"]],
+        "9.81*(2*sin(q1) + sin(q1 + q2))",
+    )
+    wp = np.array([[-1.2, 0.4], [-0.6, 1.1], [0.2, 0.9], [0.9, -0.3]])
+    knots = np.linspace(0, 1, len(wp))
+    ref = PchipInterpolator(knots, wp)
+    d1, d2 = ref.derivative(1), ref.derivative(2)
+    assert d1(knots[1])[1] == 0 and d1(knots[1])[0] != 0
+    torque, vel, acc = np.array([60.0, 25.0]), np.array([2.0, 3.0]), np.array([8.0, 12.0])
+
+    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = ref(x), d1(x), d2(x)
+        c2, s2 = np.cos(q[:, 1]), np.sin(q[:, 1])
+        m11, m12 = 3 + 2 * c2, 1 + c2
+        a = np.column_stack([m11 * dq[:, 0] + m12 * dq[:, 1], m12 * dq[:, 0] + dq[:, 1]])
+        h1 = -s2 * (2 * dq[:, 0] * dq[:, 1] + dq[:, 1] ** 2)
+        h2 = s2 * dq[:, 0] ** 2
+        b = np.column_stack(
+            [m11 * ddq[:, 0] + m12 * ddq[:, 1] + h1, m12 * ddq[:, 0] + ddq[:, 1] + h2]
+        )
+        g = 9.81 * np.column_stack(
+            [2 * np.cos(q[:, 0]) + np.cos(q[:, 0] + q[:, 1]), np.cos(q[:, 0] + q[:, 1])]
+        )
+        zeros = np.zeros_like(a)
+        return np.hstack([a, dq]), np.hstack([b, ddq]), np.hstack([g, zeros])
+
+    def cap(x: np.ndarray) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return np.min(vel / np.abs(d1(x)), axis=1)
+
+    bounds = np.concatenate([torque, acc])
+    value, err = extrapolated_time(rows, -bounds, bounds, 0.0, 1.0, cap=cap)
+    path = SplinePath(wp, interpolation="pchip", coordinates=arm.coordinates)
+    lims = [ForceLimit(torque), VelocityLimit(vel), AccelerationLimit(acc)]
+    sol = toptrack.solve(toptrack.Problem(arm, path, lims))
+    assert sol.status == "optimal", sol.message
+    assert sol.checks is not None and sol.checks.passed
+    assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)

@@ -263,6 +263,10 @@ def solve_phase_plane(
         if p.kind not in ("singular", "cusp"):
             return [p.s, p.sd], [p.s, p.sd]
         x, xp = p.sd * p.sd, 2 * p.sdd
+        if p.kind == "singular" and p.side < 0:  # on a knot: singular on the left only
+            return [p.s - delta, math.sqrt(max(x - xp * delta, 0.0))], [p.s, p.sd]
+        if p.kind == "singular" and p.side > 0:
+            return [p.s, p.sd], [p.s + delta, math.sqrt(max(x + xp * delta, 0.0))]
         return (
             [p.s - delta, math.sqrt(max(x - xp * delta, 0.0))],
             [p.s + delta, math.sqrt(max(x + xp * delta, 0.0))],
@@ -292,9 +296,9 @@ def solve_phase_plane(
         structural = [p for p in new if p.kind in ("singular", "cusp")]
         for p in structural:
             (sa, va), (sb, vb) = start_states(p)
-            if p.side <= 0:
+            if p.side <= 0 or p.kind == "singular":
                 backward.append(curve([sa, va], MIN, f"{p.kind} switch point"))
-            if p.kind == "singular" and va > 0 and vb > 0:
+            if p.kind == "singular" and va > 0 and vb > 0 and sb > sa:
                 bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
             elif p.kind == "cusp" and p.side < 0 and va > 0:
                 bridges.append(bridge_curve(limits, sa, va, p.s, p.sd, "cusp (arriving)"))
@@ -303,7 +307,7 @@ def solve_phase_plane(
         early += [
             curve([sb, vb], MAX, f"{p.kind} switch point", CurveSet(backward))
             for p in structural
-            if p.side >= 0
+            if p.side >= 0 or p.kind == "singular"
             for sb, vb in [start_states(p)[1]]
         ]
         # every extremal curve bounds the optimum from above (comparison principle): a

@@ -45,7 +45,8 @@ class SwitchPoint:
     """For singular points: the path acceleration of the optimal trajectory through it."""
     side: int = 0
     """For a cusp (``kind == "cusp"``): ``-1`` the half arriving from smaller ``s``, ``+1``
-    the half leaving towards larger ``s``; ``0`` otherwise."""
+    the half leaving towards larger ``s``.  For a singular point on a knot: the side whose
+    singular arc the motion follows (the other side is regular).  ``0`` otherwise."""
 
 
 @dataclass
@@ -89,7 +90,8 @@ def _tangent_function(limits: ProjectedLimits, s: FloatArray, h: float) -> Float
     co = safe_evaluate(limits, s)
     bd = acceleration_bounds(co, np.where(np.isfinite(v), v, 0.0))
     alpha = 0.5 * (np.clip(bd.upper, -1e300, 1e300) + np.clip(bd.lower, -1e300, 1e300))
-    return np.asarray(alpha - v * slope, dtype=float)
+    with np.errstate(invalid="ignore"):  # an infinite MVC: NaN, no tangent point there
+        return np.asarray(alpha - v * slope, dtype=float)
 
 
 def _velocity_function(limits: ProjectedLimits, s: FloatArray) -> FloatArray:
@@ -186,6 +188,48 @@ def _cusp_halves(limits: ProjectedLimits, s: float, h: float) -> list[SwitchPoin
     return out
 
 
+def _knot_singular(limits: ProjectedLimits, s: float, k: int, h: float) -> SwitchPoint | None:
+    """Row ``k``'s inertia ``a_k`` vanishes exactly at a knot ``s`` (a PCHIP knot where one
+    joint turns: q′_j = 0 while q″_j jumps).  From each side the row's static bound gives a
+    largest ``ṡ`` (``b_k``, ``c_k``, ``d_k`` of that side); the motion crosses at the smaller
+    one, ``ṡ*`` — on that side along the row's singular arc (its one-sided L'Hôpital slope,
+    ``side``), on the other side as a regular point (the row is not at its bound there)."""
+    found: list[tuple[float, int]] = []
+    for side in (-1, 1):
+        pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
+        co = safe_evaluate(limits, pts)
+        one = Coefficients(
+            *(getattr(co, f)[:, k : k + 1] for f in ("a", "b", "c", "d", "lo", "hi")),
+            *(getattr(co, f) for f in ("e", "elo", "ehi", "ed")),
+        )
+        v, _ = _static_cap(one, limits.lo[k : k + 1], limits.hi[k : k + 1])
+        found.append((v, side))
+    v, side = min(found)
+    if not (np.isfinite(v) and v > 0):
+        return None
+    # the row must set the MVC on its binding side (no other limit lower there)
+    other = boundary_profile(limits, np.array([float(np.nextafter(s, side * np.inf))]))
+    cap = float(other.value[0])
+    if not np.isfinite(cap) or cap < v * (1 - 1e-6):
+        return None
+    pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
+    co = safe_evaluate(limits, pts)
+    row = [getattr(co, f)[:, k] for f in ("a", "b", "c", "d")]
+    da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
+    denom = da / 2 + float(row[1][0]) + float(row[3][0]) / (2 * v)
+    if not denom:
+        return None
+    xp = -(db * v * v + dd * v + dc) / denom
+    return SwitchPoint(
+        s,
+        v,
+        "singular",
+        f"a of {limits.names[k]} vanishes at a knot ({'left' if side < 0 else 'right'} side)",
+        sdd=float(xp / 2),
+        side=side,
+    )
+
+
 def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[float]:
     """Interior parameters where the path's tangent ``q′`` vanishes in every coordinate
     (to 1e-9 of each coordinate's largest ``|q′|``): common roots of the coordinates' ``q′``,
@@ -255,9 +299,21 @@ def _singular_points(
     with np.errstate(divide="ignore", invalid="ignore"):
         usage = np.where(bound > 0, np.abs(co.a) / bound, 0.0)
     noise = 1e-10 * float(np.max(usage, initial=0.0))
+    bps = limits.breakpoints
+    if bps.size:  # a row whose inertia changes sign across a knot (q′_j = 0 there)
+        around = safe_evaluate(limits, np.concatenate([bps - h, bps + h]))
+        a_lo, a_hi = around.a[: bps.size], around.a[bps.size :]
     for k in range(limits.m):
         a = co.a[:, k]
         roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
+        if bps.size:
+            bound_k = max(
+                abs(float(limits.hi[k])) if np.isfinite(limits.hi[k]) else 0.0,
+                abs(float(limits.lo[k])) if np.isfinite(limits.lo[k]) else 0.0,
+            )
+            flips = np.sign(a_lo[:, k]) * np.sign(a_hi[:, k]) < 0
+            big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound_k, 1e-300)
+            roots += [float(x) for x in bps[flips & (big > noise)]]
         crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
         for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]:
             roots.append(
@@ -274,6 +330,12 @@ def _singular_points(
             if not s_start + 2 * h < root < s_end - 2 * h:
                 continue
             if any(abs(root - x) <= 1e-9 * length for x in cusps):
+                continue
+            knots = limits.breakpoints[np.abs(limits.breakpoints - root) <= 1e-9 * length]
+            if knots.size:  # on a knot, where b (q″) jumps: one-sided
+                point = _knot_singular(limits, float(knots[0]), k, h)
+                if point is not None:
+                    out.append(point)
                 continue
             prof = boundary_profile(limits, np.array([root]))
             v = float(prof.value[0])
@@ -315,15 +377,21 @@ def find_switch_points(
     from scipy.optimize import brentq
 
     length = s_end - s_start
+    # each breakpoint enters as its two one-sided neighbours, so that every sampling interval
+    # lies on one stretch (the coefficients may jump at a knot, and a value exactly on it
+    # belongs to one side only)
+    bps = limits.breakpoints
     grid = np.unique(
         np.concatenate(
             [
                 np.linspace(s_start, s_end, samples + 1),
-                limits.breakpoints,
+                np.nextafter(bps, -np.inf),
+                np.nextafter(bps, np.inf),
                 np.zeros(0) if extra is None else extra,
             ]
         )
     )
+    grid = grid[~np.isin(grid, bps)]
     grid = grid[(grid >= s_start) & (grid <= s_end)]
     prof = boundary_profile(limits, grid)
     out: list[SwitchPoint] = []
@@ -353,14 +421,17 @@ def find_switch_points(
         if not (acc_binding[i] and acc_binding[i + 1] and same):
             continue
         if np.isfinite(g[i]) and np.isfinite(g[i + 1]) and g[i] > 0 >= g[i + 1]:
-            root = float(
-                brentq(
-                    lambda x: float(_tangent_function(limits, np.array([x]), h)[0]),
-                    grid[i],
-                    grid[i + 1],
-                    xtol=4 * _EPS * max(abs(grid[i]), length),
+            try:
+                root = float(
+                    brentq(
+                        lambda x: float(_tangent_function(limits, np.array([x]), h)[0]),
+                        grid[i],
+                        grid[i + 1],
+                        xtol=4 * _EPS * max(abs(grid[i]), length),
+                    )
                 )
-            )
+            except ValueError:  # NaN inside (the MVC infinite to round-off there)
+                continue
             add(root, "tangent")
     # kinks: the pair of rows setting the acceleration MVC changes; the binding velocity
     # row changes; the MVC changes between its acceleration and velocity parts
@@ -381,28 +452,36 @@ def find_switch_points(
         f = _velocity_function(limits, grid)
         for i in range(len(grid) - 1):
             if vel[i] and vel[i + 1] and prof.vrow[i] == prof.vrow[i + 1] and f[i] < 0 <= f[i + 1]:
-                root = float(
-                    brentq(
-                        lambda x: float(_velocity_function(limits, np.array([x]))[0]),
-                        grid[i],
-                        grid[i + 1],
-                        xtol=4 * _EPS * max(abs(grid[i]), length),
+                try:
+                    root = float(
+                        brentq(
+                            lambda x: float(_velocity_function(limits, np.array([x]))[0]),
+                            grid[i],
+                            grid[i + 1],
+                            xtol=4 * _EPS * max(abs(grid[i]), length),
+                        )
                     )
-                )
+                except ValueError:  # NaN inside
+                    continue
                 add(root, "velocity")
     for bp in limits.breakpoints:
         add(float(bp), "breakpoint")
     out += _singular_points(limits, grid, s_start, s_end, cusps)
-    # at coinciding candidates keep the singular one (it carries the crossing slope); a
-    # cusp replaces every other candidate at its parameter
+    # at coinciding candidates keep the singular one (it carries the crossing slope), then a
+    # breakpoint (it carries the lower of the MVC's one-sided values, where a candidate found
+    # just beside a knot carries one side's); a cusp replaces every other candidate there
     out = [p for p in out if p.kind == "cusp" or not any(p.s == x for x in cusps or [])]
     out.sort(key=lambda p: (p.s, p.kind not in ("singular", "cusp"), p.side))
+
+    def rank(p: SwitchPoint) -> int:
+        return 0 if p.kind in ("singular", "cusp") else 1 if p.kind == "breakpoint" else 2
+
     unique: list[SwitchPoint] = []
     for p in out:
         if p.kind == "cusp" and unique and unique[-1].kind == "cusp" and p.s == unique[-1].s:
             unique.append(p)  # its other half
         elif not unique or abs(p.s - unique[-1].s) > 1e3 * _EPS * max(abs(p.s), length):
             unique.append(p)
-        elif p.kind == "singular" and unique[-1].kind != "singular":
+        elif rank(p) < rank(unique[-1]):
             unique[-1] = p
     return unique
