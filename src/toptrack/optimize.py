@@ -8,6 +8,7 @@ from typing import Any
 
 from .errors import InputError
 from .integrate.rk import METHODS
+from .limits.approximation import ChebyshevLimits
 from .limits.base import ProjectedLimits
 from .problem import Problem
 from .solution import Solution
@@ -24,6 +25,7 @@ def solve(
     verify: bool = True,
     simulate: bool = True,
     points_per_step: int = 100,
+    approximate: bool = True,
 ) -> Solution:
     """Solve ``problem`` by the seed paper's phase-plane algorithm.
 
@@ -39,6 +41,10 @@ def solve(
         step) of the result.
     simulate:
         With ``verify``, also integrate the equations of motion with the computed forces.
+    approximate:
+        Let the solver evaluate the rows' coefficients from Chebyshev interpolants on each
+        smooth stretch of the path, converged to round-off (:mod:`toptrack.limits.approximation`;
+        the verification never uses them); ``False`` evaluates the dynamics directly.
     """
     if not isinstance(problem, Problem):
         raise InputError("problem", "must be a toptrack.Problem", type(problem).__name__)
@@ -63,8 +69,11 @@ def solve(
     stops = [float(x) for x in path.stops]
     results = []
     for k, piece in enumerate(pieces):
+        limits = ProjectedLimits(problem.system, piece, problem.limits)
+        if approximate:
+            limits = ChebyshevLimits(limits)
         result = solve_phase_plane(
-            ProjectedLimits(problem.system, piece, problem.limits),
+            limits,
             piece.s_start,
             piece.s_end,
             sd_start=abs(float(problem.start_velocity)) if k == 0 else 0.0,

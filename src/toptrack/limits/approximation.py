@@ -1,0 +1,198 @@
+"""Chebyshev interpolants of the projected row coefficients (issue 6: speed).
+
+The rows' coefficients ``a, b, c, d`` (and ``e, e′`` of the velocity rows) are smooth functions
+of the path parameter ``s`` on each stretch between breakpoints (knots, Coulomb reversals,
+cusps).  The solver evaluates them tens of thousands of times, each evaluation a call into the
+dynamics (Pinocchio, sympy-compiled tensors) per point.  :class:`ChebyshevLimits` samples them
+once per stretch at Chebyshev points of the first kind (which never touch the stretch's ends,
+so each stretch sees its own one-sided values where ``q″`` jumps), doubles the degree until
+the trailing Chebyshev coefficients are at round-off (``tol`` of each column's size), and then
+evaluates the interpolant: the basis T_j(x) = cos(j arccos x) at the points, then one
+matrix product for all rows.
+
+Nothing is approximated silently: a stretch whose coefficients do not converge by
+``max_degree`` (after up to ``max_splits`` bisections), or are not finite, is evaluated
+directly, as are points outside ``[s_start, s_end]``.  The verification of a result never uses
+these interpolants (it recomputes every limit from the motion, :mod:`toptrack.verify`).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .base import Coefficients, ProjectedLimits
+
+__all__ = ["ChebyshevLimits"]
+
+FloatArray = NDArray[np.float64]
+_FIELDS2 = ("a", "b", "c", "d")
+_FIELDS1 = ("e", "ed")
+
+
+def _cheb_points(n: int) -> FloatArray:
+    """The ``n`` Chebyshev points of the first kind on (−1, 1), descending."""
+    return np.asarray(np.cos(np.pi * (np.arange(n) + 0.5) / n), dtype=float)
+
+
+def _cheb_coefficients(values: FloatArray) -> FloatArray:
+    """Chebyshev coefficients of the interpolant through ``values`` (``(n, k)``) at
+    :func:`_cheb_points` (a type-II DCT)."""
+    from scipy.fft import dct
+
+    n = values.shape[0]
+    coef: FloatArray = np.asarray(dct(values, type=2, axis=0), dtype=float) / n
+    coef[0] /= 2.0
+    return coef
+
+
+def _chebyshev_sum(coef: FloatArray, x: FloatArray) -> FloatArray:
+    """``Σ_j c_j T_j(x)`` for coefficient columns ``coef`` (``(n, k)``) at ``x`` (``(N,)``,
+    in [−1, 1]): the basis ``T_j(x) = cos(j arccos x)`` in one vectorized call, then one
+    matrix product for all columns."""
+    theta = np.arccos(np.clip(x, -1.0, 1.0))
+    basis = np.cos(np.multiply.outer(theta, np.arange(coef.shape[0], dtype=float)))
+    out: FloatArray = basis @ coef
+    return out
+
+
+class _Stretch:
+    """One interval ``[lo, hi]`` with its interpolant (``coef``), or ``coef = None``: direct."""
+
+    def __init__(self, lo: float, hi: float, coef: FloatArray | None):
+        self.lo, self.hi, self.coef = lo, hi, coef
+
+
+class ChebyshevLimits(ProjectedLimits):
+    """A :class:`ProjectedLimits` whose :meth:`evaluate` uses Chebyshev interpolants of its
+    coefficients on each stretch between ``cuts`` (its breakpoints plus any extra ones); every
+    other attribute is the exact object's (``exact``)."""
+
+    def __init__(
+        self,
+        exact: ProjectedLimits,
+        cuts: ArrayLike = (),
+        *,
+        tol: float = 1e-14,
+        max_degree: int = 256,
+        max_splits: int = 5,
+    ):
+        self.__dict__.update(exact.__dict__)  # the same rows, names, bounds and breakpoints
+        self.exact = exact
+        s0, s1 = float(exact.path.s_start), float(exact.path.s_end)
+        inner = np.concatenate([exact.breakpoints, np.asarray(cuts, dtype=float)])
+        inner = np.unique(inner[(inner > s0) & (inner < s1)])
+        edges = np.concatenate([[s0], inner, [s1]])
+        self.tol, self.max_degree = tol, max_degree
+        # each column's error scale: its own size, but at least 1e-3 of the largest column of
+        # the same field and kind of limit (same units) over the whole path, plus round-off of
+        # that — a column that is round-off everywhere (a joint that does not move) must not
+        # block convergence
+        probe = np.abs(self._columns(exact.evaluate(np.linspace(s0, s1, 65)[1:-1])))
+        with np.errstate(invalid="ignore"):
+            size = np.nan_to_num(np.nanmax(probe, axis=0))
+        groups = [(f, k) for f in _FIELDS2 for k in exact.kinds]
+        groups += [(f, k) for f in _FIELDS1 for k in exact.vkinds]
+        group_size = {g: 0.0 for g in groups}
+        for g, v in zip(groups, size, strict=True):
+            group_size[g] = max(group_size[g], float(v))
+        big = np.array([group_size[g] for g in groups])
+        self._floor = 1e-3 * big
+        self._noise = 64 * np.finfo(float).eps * big
+        self.stretches: list[_Stretch] = []
+        for lo, hi in itertools.pairwise(edges):
+            self._fit(float(lo), float(hi), max_splits)
+        self._edges = np.array([st.lo for st in self.stretches] + [s1])
+        self.direct_points = 0  # evaluations that went to the exact coefficients
+        self._bounds: dict[int, tuple[FloatArray, ...]] = {}
+
+    # -- fitting ------------------------------------------------------------------------
+    @staticmethod
+    def _columns(co: Coefficients) -> FloatArray:
+        return np.concatenate([getattr(co, f) for f in _FIELDS2 + _FIELDS1], axis=1)
+
+    def _fit(self, lo: float, hi: float, splits: int) -> None:
+        n = 32
+        while True:
+            x = _cheb_points(n)
+            s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
+            try:
+                values = self._columns(self.exact.evaluate(s))
+            except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+                values = np.full((n, 1), np.nan)
+            if not np.all(np.isfinite(values)):
+                self.stretches.append(_Stretch(lo, hi, None))
+                return
+            coef = _cheb_coefficients(values)
+            scale = np.maximum(np.max(np.abs(values), axis=0), self._floor)
+            tail = np.max(np.abs(coef[-4:]), axis=0)
+            if np.all(tail <= self.tol * scale + self._noise):
+                # drop the trailing round-off coefficients
+                size = np.abs(coef) > 1e-2 * (self.tol * scale + self._noise)
+                keep = int(np.max(np.nonzero(np.any(size, axis=1))[0], initial=0)) + 1
+                self.stretches.append(_Stretch(lo, hi, coef[:keep].copy()))
+                return
+            if 2 * n > self.max_degree:
+                break
+            n *= 2
+        if splits > 0:
+            mid = 0.5 * (lo + hi)
+            self._fit(lo, mid, splits - 1)
+            self._fit(mid, hi, splits - 1)
+        else:
+            self.stretches.append(_Stretch(lo, hi, None))
+
+    # -- evaluation ---------------------------------------------------------------------
+    def evaluate(self, s: ArrayLike) -> Coefficients:
+        """Row coefficients at ``s`` (``(N,)``), as :meth:`ProjectedLimits.evaluate`."""
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        ex = self.exact
+        m, r = ex.m, ex.r
+        count = ss.size
+        idx = np.searchsorted(self._edges, ss, side="right") - 1
+        # the last stretch includes s_end; outside the path (or NaN): direct evaluation
+        last = len(self.stretches) - 1
+        idx[ss == self._edges[-1]] = last
+        k0 = int(idx[0])
+        st = self.stretches[k0] if 0 <= k0 <= last else None
+        if st is not None and st.coef is not None and bool(np.all(idx == k0)):
+            # the common case: every point on one stretch
+            out = _chebyshev_sum(st.coef, (2.0 * ss - (st.lo + st.hi)) / (st.hi - st.lo))
+        else:
+            out = np.empty((count, 4 * m + 2 * r))
+            inside = (idx >= 0) & (idx <= last) & (ss <= self._edges[-1])
+            direct = ~inside
+            for k in np.unique(idx[inside]):
+                st = self.stretches[int(k)]
+                mask = inside & (idx == k)
+                if st.coef is None:
+                    direct |= mask
+                    continue
+                x = (2.0 * ss[mask] - (st.lo + st.hi)) / (st.hi - st.lo)
+                out[mask] = _chebyshev_sum(st.coef, x)
+            if np.any(direct):
+                self.direct_points += int(np.count_nonzero(direct))
+                out[direct] = self._columns(ex.evaluate(ss[direct]))
+        bounds = self._bounds.get(count)
+        if bounds is None:
+            bounds = (
+                np.broadcast_to(ex.lo, (count, m)),
+                np.broadcast_to(ex.hi, (count, m)),
+                np.broadcast_to(ex.elo, (count, r)),
+                np.broadcast_to(ex.ehi, (count, r)),
+            )
+            self._bounds[count] = bounds
+        return Coefficients(
+            out[:, :m],
+            out[:, m : 2 * m],
+            out[:, 2 * m : 3 * m],
+            out[:, 3 * m : 4 * m],
+            bounds[0],
+            bounds[1],
+            out[:, 4 * m : 4 * m + r],
+            bounds[2],
+            bounds[3],
+            out[:, 4 * m + r :],
+        )

@@ -1,0 +1,120 @@
+"""Chebyshev interpolants of the row coefficients (toptrack.limits.approximation): the solver's
+default evaluation.  Expected values: the exact coefficients (the dynamics evaluated directly,
+``ProjectedLimits.evaluate``) and the minimum time solved without the interpolants."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import toptrack
+from conftest import EXAMPLES
+from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
+from toptrack.limits.approximation import ChebyshevLimits
+from toptrack.path.explicit import CallablePath, SplinePath
+from toptrack.system.tensor import TensorSystem
+
+ARM = TensorSystem(
+    ["q1", "q2"],
+    [["3 + 2*cos(q2)", "1 + cos(q2)"], ["1 + cos(q2)", "1"]],
+    "9.81*(2*sin(q1) + sin(q1 + q2))",
+)
+WAYPOINTS = np.array([[-1.2, 0.4], [-0.6, 1.1], [0.2, 0.9], [0.9, -0.3]])
+
+
+def _limits(interpolation: str = "cubic") -> list[object]:
+    # PCHIP puts q2′ = 0 at a knot, a Coulomb reversal of joint 2 there: that case leaves a gap
+    # in the envelope today (README, known gaps), so the PCHIP variant has viscous friction only
+    coulomb = None if interpolation == "pchip" else [1.0, 0.5]
+    return [
+        ForceLimit([60.0, 25.0], viscous=[0.5, 0.3], coulomb=coulomb),
+        VelocityLimit([2.0, 3.0]),
+        AccelerationLimit([8.0, 12.0]),
+    ]
+
+
+def _problem(interpolation: str = "cubic") -> toptrack.Problem:
+    path = SplinePath(WAYPOINTS, interpolation=interpolation, coordinates=ARM.coordinates)
+    return toptrack.Problem(ARM, path, _limits(interpolation))  # type: ignore[arg-type]
+
+
+def _compare(exact: object, approx: ChebyshevLimits, s: np.ndarray) -> float:
+    """Largest difference, relative to the largest value of the same coefficient over the
+    path among the rows of the same kind of limit (the same units)."""
+    a, b = exact.evaluate(s), approx.evaluate(s)  # type: ignore[attr-defined]
+    dense = exact.evaluate(np.linspace(exact.path.s_start, exact.path.s_end, 401))  # type: ignore[attr-defined]
+    worst = 0.0
+    for field, kinds in (
+        ("a", exact.kinds),
+        ("b", exact.kinds),
+        ("c", exact.kinds),
+        ("d", exact.kinds),  # type: ignore[attr-defined]
+        ("e", exact.vkinds),
+        ("ed", exact.vkinds),  # type: ignore[attr-defined]
+    ):
+        x, y, ref = getattr(a, field), getattr(b, field), np.abs(getattr(dense, field))
+        for j, kind in enumerate(kinds):
+            same = [i for i, k in enumerate(kinds) if k == kind]
+            scale = float(np.max(ref[:, same])) + 1e-300
+            worst = max(worst, float(np.max(np.abs(x[:, j] - y[:, j]))) / scale)
+    return worst
+
+
+@pytest.mark.parametrize("interpolation", ["cubic", "pchip"])
+def test_interpolants_match_the_dynamics_to_round_off_and_one_sidedly_at_knots(
+    interpolation: str,
+) -> None:
+    exact = _problem(interpolation).projected_limits()
+    approx = ChebyshevLimits(exact)
+    assert all(st.coef is not None for st in approx.stretches)
+    s = np.random.default_rng(3).uniform(0.0, 1.0, 3000)
+    assert _compare(exact, approx, s) <= 1e-12
+    # at each knot (q″ jumps) both one-sided values, as the solver evaluates them
+    for k in exact.breakpoints:
+        sides = np.array([np.nextafter(k, -np.inf), np.nextafter(k, np.inf)])
+        assert _compare(exact, approx, sides) <= 1e-12
+    assert approx.direct_points == 0
+
+
+def test_an_implicit_cartesian_path_is_interpolated_too() -> None:
+    pytest.importorskip("pinocchio")
+    problem = toptrack.load(os.path.join(EXAMPLES, "ur5_line.yaml"))
+    exact = problem.projected_limits()
+    approx = ChebyshevLimits(exact)
+    s = np.linspace(exact.path.s_start, exact.path.s_end, 777)
+    assert _compare(exact, approx, s) <= 1e-12
+
+
+def test_a_stretch_that_does_not_converge_is_evaluated_directly() -> None:
+    """q = |s − 0.37|³ has a jump in q‴ at 0.37 that no breakpoint announces: Chebyshev
+    converges only algebraically there, so after its bisections the stretch holding 0.37 is
+    evaluated directly, and the answer is the direct one."""
+    c = 0.37
+    path = CallablePath(
+        lambda s: np.column_stack([s, np.abs(s - c) ** 3]),
+        lambda s: np.column_stack([np.ones_like(s), 3 * np.sign(s - c) * (s - c) ** 2]),
+        lambda s: np.column_stack([np.zeros_like(s), 6 * np.abs(s - c)]),
+        0.0,
+        1.0,
+        ["x", "y"],
+    )
+    point = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
+    problem = toptrack.Problem(point, path, [AccelerationLimit([1.0, 1.0])])
+    approx = ChebyshevLimits(problem.projected_limits())
+    direct = [st for st in approx.stretches if st.coef is None]
+    assert direct and all(st.lo <= c <= st.hi for st in direct)
+    fast = toptrack.solve(problem)
+    slow = toptrack.solve(problem, approximate=False)
+    assert fast.status == slow.status == "optimal"
+    assert fast.duration == pytest.approx(slow.duration, rel=1e-10)
+
+
+@pytest.mark.parametrize("interpolation", ["cubic", "pchip"])
+def test_the_minimum_time_does_not_depend_on_the_interpolants(interpolation: str) -> None:
+    fast = toptrack.solve(_problem(interpolation))
+    slow = toptrack.solve(_problem(interpolation), approximate=False)
+    assert fast.status == slow.status == "optimal", (fast.message, slow.message)
+    assert fast.duration == pytest.approx(slow.duration, rel=1e-10)
+    assert fast.checks is not None and fast.checks.passed
