@@ -68,6 +68,40 @@ def test_robot_splines_against_toppra(robot: str, seed: int) -> None:
     assert sol.checks.passed
 
 
+PCHIP_CASES = [("ur5", 102), ("ur5", 103), ("panda", 101)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("robot", "seed"), PCHIP_CASES, ids=[f"{r}-seed{s}" for r, s in PCHIP_CASES]
+)
+def test_robot_pchip_paths_against_toppra(robot: str, seed: int) -> None:
+    """PCHIP through random waypoints: several joints turn at each interior knot (q′_j = 0
+    while q″_j jumps), a zero-inertia point of their acceleration rows on a curvature jump,
+    with the other joints still moving (2–6 of them per knot here).  Most such paths failed
+    (gaps, or a bridge that broke another joint's acceleration limit by 13–28 %).  toppra gets
+    the same PchipInterpolator through its path protocol.  (Paths with a cusp, every joint
+    turning at once, are not compared with toppra: its first-order grid cannot let ṡ jump
+    there and converges far more slowly than its 2,500/5,000-point difference suggests.)"""
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    waypoints = random_waypoints(system, home, seed)
+    lim = {"torque": system.effort_limits, "velocity": system.velocity_limits, "acceleration": acc}
+    t5000 = toppra_duration(system, lim, waypoints, 5000, interpolation="pchip")
+    t2500 = toppra_duration(system, lim, waypoints, 2500, interpolation="pchip")
+    assert t5000 is not None and t2500 is not None
+    problem = toptrack.Problem(
+        system,
+        SplinePath(waypoints, interpolation="pchip", coordinates=system.coordinates),
+        [ForceLimit(lim["torque"]), VelocityLimit(lim["velocity"]), AccelerationLimit(acc)],
+    )
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert sol.checks.passed
+    assert sol.duration <= t5000
+    assert t5000 - sol.duration <= 2 * abs(t2500 - t5000) + 1e-9 * t5000
+
+
 @pytest.mark.slow
 def test_a_crossing_just_before_a_curve_starts_is_not_a_nan_time_law() -> None:
     """Review finding: a planar 2-DOF arm, torque + velocity limits from its URDF.  Two curves

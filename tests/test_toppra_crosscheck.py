@@ -21,7 +21,29 @@ from toptrack.path.explicit import SplinePath
 CASES = [(2, 0), (2, 1), (3, 1), (4, 2), (6, 0), (6, 2), (8, 1), (12, 0)]
 
 
-def toppra_duration(system, lim, waypoints, n_grid, knots=None):  # type: ignore[no-untyped-def]
+class _PchipPath:  # toppra's path protocol on scipy's PchipInterpolator
+    def __init__(self, knots, waypoints):  # type: ignore[no-untyped-def]
+        from scipy.interpolate import PchipInterpolator
+
+        self._f = PchipInterpolator(knots, waypoints)
+        self.dof = waypoints.shape[1]
+        self.path_interval = np.array([knots[0], knots[-1]])
+        self.duration = float(knots[-1] - knots[0])
+
+    def __call__(self, s, order=0):  # type: ignore[no-untyped-def]
+        return self._f.derivative(order)(s) if order else self._f(s)
+
+    def eval(self, s):  # type: ignore[no-untyped-def]
+        return self(s, 0)
+
+    def evald(self, s):  # type: ignore[no-untyped-def]
+        return self(s, 1)
+
+    def evaldd(self, s):  # type: ignore[no-untyped-def]
+        return self(s, 2)
+
+
+def toppra_duration(system, lim, waypoints, n_grid, knots=None, interpolation="cubic"):  # type: ignore[no-untyped-def]
     import toppra
     import toppra.algorithm as algo
     from toppra import constraint
@@ -29,7 +51,10 @@ def toppra_duration(system, lim, waypoints, n_grid, knots=None):  # type: ignore
     toppra.setup_logging("CRITICAL")
     n = waypoints.shape[1]
     knots = np.linspace(0, 1, len(waypoints)) if knots is None else np.asarray(knots)
-    spline = toppra.SplineInterpolator(knots, waypoints)
+    if interpolation == "pchip":
+        spline = _PchipPath(knots, waypoints)
+    else:
+        spline = toppra.SplineInterpolator(knots, waypoints)
     cons = [
         constraint.JointVelocityConstraint(np.column_stack([-lim["velocity"], lim["velocity"]])),
         constraint.JointTorqueConstraint(

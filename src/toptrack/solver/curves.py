@@ -511,7 +511,10 @@ def _follow_velocity(
 def initial_active(
     limits: ProjectedLimits, s: float, sd: float, mode: int, direction: int = 1
 ) -> tuple[Active | None, str]:
-    """The active row of a curve starting at ``(s, ṡ)``, or ``None`` with a reason."""
+    """The active row of a curve starting at ``(s, ṡ)``, or ``None`` with a reason.  On a
+    breakpoint the coefficients are taken on the side the curve moves into."""
+    if np.any(limits.breakpoints == s):
+        s = float(np.nextafter(s, direction * np.inf))
     co = safe_evaluate(limits, np.array([s]))
     bd = acceleration_bounds(co, np.array([sd]))
     names = limits.names

@@ -207,9 +207,10 @@ def _knot_singular(limits: ProjectedLimits, s: float, k: int, h: float) -> Switc
     v, side = min(found)
     if not (np.isfinite(v) and v > 0):
         return None
-    # the row must set the MVC on its binding side (no other limit lower there)
-    other = boundary_profile(limits, np.array([float(np.nextafter(s, side * np.inf))]))
-    cap = float(other.value[0])
+    # the row must set the MVC on its binding side, and no other limit may be lower on
+    # either side (then the knot's breakpoint candidate, the lower one-sided MVC, stands)
+    sides = np.array([float(np.nextafter(s, -np.inf)), float(np.nextafter(s, np.inf))])
+    cap = float(np.min(boundary_profile(limits, sides).value))
     if not np.isfinite(cap) or cap < v * (1 - 1e-6):
         return None
     pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
@@ -220,12 +221,46 @@ def _knot_singular(limits: ProjectedLimits, s: float, k: int, h: float) -> Switc
     if not denom:
         return None
     xp = -(db * v * v + dd * v + dc) / denom
+    # the rows that keep their inertia bound s̈ there: the row's singular arc is followed
+    # only as far as they allow; arriving (left) needs s̈ ≥ x′/2, leaving (right) s̈ ≤ x′/2
+    # to stay inside the row's bound, so the crossing takes the nearest admissible s̈
+    one = safe_evaluate(limits, pts[:1])
+    bound = np.maximum(
+        np.where(np.isfinite(limits.hi), np.abs(limits.hi), 0.0),
+        np.where(np.isfinite(limits.lo), np.abs(limits.lo), 0.0),
+    )
+    usage = np.abs(one.a[0]) / np.where(bound > 0, bound, 1.0)
+    live = usage > 1e-8 * float(np.max(usage, initial=0.0))
+    masked = Coefficients(
+        one.a[:, live],
+        one.b[:, live],
+        one.c[:, live],
+        one.d[:, live],
+        one.lo[:, live],
+        one.hi[:, live],
+        one.e,
+        one.elo,
+        one.ehi,
+        one.ed,
+    )
+    sdd = float(xp / 2)
+    if np.any(live):
+        bd = acceleration_bounds(masked, np.array([v]))
+        lower, upper = float(bd.lower[0]), float(bd.upper[0])
+        if side < 0:
+            sdd = max(sdd, lower)
+            if sdd > upper:
+                return None
+        else:
+            sdd = min(sdd, upper)
+            if sdd < lower:
+                return None
     return SwitchPoint(
         s,
         v,
         "singular",
         f"a of {limits.names[k]} vanishes at a knot ({'left' if side < 0 else 'right'} side)",
-        sdd=float(xp / 2),
+        sdd=sdd,
         side=side,
     )
 
