@@ -245,6 +245,12 @@ limits: {voltage: [5.0]}
             "drive model",
         ),
         (
+            "drives: {gear_ratio: 1, torque_constant: 1, resistance: 1}\n",
+            "{voltage: [1, 1], coulomb_friction: [1, 1]}",
+            "limits.coulomb_friction",
+            "drive model",
+        ),
+        (
             "drives: {gear_ratio: 1, torque_constant: 1, resistance: 1, inductance: 1}\n",
             "{voltage: [1, 1]}",
             "drives.inductance",

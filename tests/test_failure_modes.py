@@ -97,3 +97,48 @@ def test_a_path_that_almost_closes_on_itself() -> None:
     assert sol.status == "optimal" and sol.checks.passed
     assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9)
     assert [p.kind for p in sol.result.switch_points].count("singular") == 3
+
+
+PENDULUM = TensorSystem(["x"], [["1"]], "-cos(x)")  # unit pendulum: gravity torque sin x
+
+
+def _reversal_at_the_top(c: float, sign: float) -> CallablePath:
+    """θ(s) = π/2 + sign·2(s − c)²: the pendulum swings to the horizontal-arm top and back."""
+    return CallablePath(
+        lambda s: (np.pi / 2 + sign * 2 * (s - c) ** 2)[:, None],
+        lambda s: (sign * 4 * (s - c))[:, None],
+        lambda s: np.full((len(s), 1), sign * 4.0),
+        0.0,
+        1.0,
+        ["x"],
+    )
+
+
+def test_a_cusp_passable_only_while_moving_is_not_called_infeasible() -> None:
+    """At the reversal (θ = π/2, gravity torque 1 > the limit 0.99) the joint cannot be held,
+    but it passes while the path accelerates: 0.0025 ≤ ṡ² ≤ 0.4975 there (b ṡ² + c = −4ṡ² + 1
+    within ±0.99).  A review found this reported 'infeasible' (the MVC check saw ṡ = 0 at the
+    cusp, which lay on its sampling).  Expected value: the fine-grid reference on the rows
+    a = θ′, b = θ″, c = sin θ (with a velocity cap of 50 where the MVC is infinite)."""
+    path = _reversal_at_the_top(0.5, -1.0)
+
+    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = path.evaluate(x)
+        return dq, ddq, np.sin(q)
+
+    value, err = extrapolated_time(
+        rows, [-0.99], [0.99], 0.0, 1.0, cap=lambda x: np.full(x.shape, 50.0)
+    )
+    sol = toptrack.solve(toptrack.Problem(PENDULUM, path, [ForceLimit([0.99])]))
+    assert sol.status == "optimal", sol.message
+    assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)
+
+
+def test_a_cusp_no_path_velocity_can_pass_is_infeasible_there() -> None:
+    """θ = π/2 + 2(s − 0.5003)²: at the reversal b ṡ² + c = 4ṡ² + 1 ≥ 1 > 0.95 for every ṡ."""
+    sol = toptrack.solve(
+        toptrack.Problem(PENDULUM, _reversal_at_the_top(0.5003, 1.0), [ForceLimit([0.95])])
+    )
+    assert sol.status == "infeasible", sol.message
+    assert sol.limit == "Q1" and sol.location == pytest.approx(0.5003, abs=1e-12)
+    assert "reverses in joint space" in sol.message

@@ -28,7 +28,7 @@ def test_cannot_start_when_gravity_exceeds_the_limit() -> None:
     assert sol.status == "infeasible"
     assert sol.location == pytest.approx(1.0)
     assert sol.limit == "Q1"
-    assert "needs 0.841471 just to hold the system at rest (limit 0.8)" in sol.message
+    assert "needs 0.841471 just to hold the system at rest (limit 0.8;" in sol.message
     assert sol.duration is None
     with pytest.raises(toptrack.NotSolvedError):
         sol.sample(100.0)

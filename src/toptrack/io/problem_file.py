@@ -476,6 +476,14 @@ def _limits(
     key = "torque" if limd.get("torque") is not None else "force"
     limits: list[Any] = []
     viscous, coulomb = vector("viscous_friction"), vector("coulomb_friction")
+    if drives is not None and (viscous is not None or coulomb is not None):
+        which = "viscous_friction" if viscous is not None else "coulomb_friction"
+        raise SchemaError(
+            f"limits.{which}",
+            "with drives:, give the friction in the drive model (drives.viscous_friction, "
+            "drives.coulomb_friction)",
+            limd[which],
+        )
     bounds = vector(key)
     if bounds is not None:
         limits.append(ForceLimit(bounds, viscous=viscous, coulomb=coulomb, field=f"limits.{key}"))
@@ -504,14 +512,6 @@ def _limits(
             "only act through voltage: or current: limits: give one of them",
             None,
             show_value=False,
-        )
-    if drives is not None and (viscous is not None or coulomb is not None):
-        which = "viscous_friction" if viscous is not None else "coulomb_friction"
-        raise SchemaError(
-            f"limits.{which}",
-            "with drives:, give the friction in the drive model (drives.viscous_friction, "
-            "drives.coulomb_friction)",
-            limd[which],
         )
     if limd.get("linear") is not None:
         lin = limd["linear"]

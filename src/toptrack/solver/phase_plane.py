@@ -43,7 +43,13 @@ from .curves import (
     integrate_curve,
 )
 from .rows import acceleration_bounds
-from .switch_points import SwitchPoint, boundary_profile, find_cusps, find_switch_points
+from .switch_points import (
+    SwitchPoint,
+    boundary_profile,
+    cusp_blocked,
+    find_cusps,
+    find_switch_points,
+)
 from .time_law import Segment, TimeLaw
 
 __all__ = ["Arc", "PhasePlaneResult", "solve_phase_plane"]
@@ -138,7 +144,8 @@ def _rest_check(limits: ProjectedLimits, s: float, mode: int) -> tuple[float, st
         acc,
         (
             f"the path acceleration at rest is limited to {acc:.6g} by {name}, which "
-            f"needs {need:.6g} just to hold the system at rest (limit {bound:.6g})"
+            f"needs {need:.6g} just to hold the system at rest (limit {bound:.6g}; that is "
+            "gravity, plus any Coulomb friction to break away)"
         ),
         name,
     )
@@ -210,8 +217,26 @@ def solve_phase_plane(
     atol = rtol * np.array([length, speed])
     first = 0.05 * length / speed
 
-    # the MVC reaching zero makes the path impassable
+    # cusps (q′ = 0 in every joint: the joints rest, ṡ may jump); a cusp no path velocity
+    # can pass (every row's b ṡ² + d ṡ + c outside its bounds for every ṡ) is impassable
+    cusps = find_cusps(limits, s_start, s_end)
+    for x in cusps:
+        blocked = cusp_blocked(limits, x)
+        if blocked is not None:
+            return PhasePlaneResult(
+                "infeasible",
+                f"the path reverses in joint space (q′ = 0) at {at(x)}, and no path velocity "
+                f"lets {blocked} pass there (it is out of its bounds whatever the motion)",
+                location=x,
+                limit=blocked,
+            )
+    # the MVC reaching zero makes the path impassable (a cusp itself is judged above: there
+    # the joints rest and ṡ may take any admissible value, 0 excluded or not)
     grid = np.linspace(s_start, s_end, 1001)
+    near = np.zeros(grid.shape, dtype=bool)
+    for x in cusps:
+        near |= np.abs(grid - x) <= 1e-9 * length
+    grid = grid[~near]
     prof = boundary_profile(limits, grid)
     zero = np.nonzero(~(prof.value > 0))[0]
     if zero.size:
@@ -272,9 +297,7 @@ def solve_phase_plane(
             [p.s + delta, math.sqrt(max(x + xp * delta, 0.0))],
         )
 
-    # cusps (q′ = 0: the joints rest, ṡ may jump) split the envelope; integration steps
-    # never straddle them
-    cusps = find_cusps(limits, s_start, s_end)
+    # cusps split the envelope; integration steps never straddle them
     if cusps:
         limits_bps = np.unique(np.concatenate([limits.breakpoints, np.asarray(cusps)]))
     else:

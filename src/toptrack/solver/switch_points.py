@@ -29,7 +29,13 @@ from ..limits.base import Coefficients, ProjectedLimits
 from .curves import safe_evaluate
 from .rows import acceleration_bounds, max_velocity
 
-__all__ = ["SwitchPoint", "boundary_profile", "find_cusps", "find_switch_points"]
+__all__ = [
+    "SwitchPoint",
+    "boundary_profile",
+    "cusp_blocked",
+    "find_cusps",
+    "find_switch_points",
+]
 
 FloatArray = NDArray[np.float64]
 _EPS = float(np.finfo(float).eps)
@@ -152,6 +158,27 @@ def _static_cap(co: Coefficients, lo: FloatArray, hi: FloatArray) -> tuple[float
         np.abs(b) * v * v + np.abs(d) * v + np.abs(c) + 1e-300
     )
     return v, int(np.argmin(gap))
+
+
+def cusp_blocked(limits: ProjectedLimits, s: float) -> str | None:
+    """At a cusp ``s``: the name of a row that no path velocity satisfies from one side
+    (``b ṡ² + d ṡ + c`` outside its bounds for every ``ṡ ≥ 0``; every ``a`` vanishes), or
+    "the limits" when no single row is to blame but together they admit no ``ṡ``; ``None``
+    when the cusp can be passed."""
+    for side in (-1, 1):
+        co = safe_evaluate(limits, np.array([float(np.nextafter(s, side * np.inf))]))
+        v, _ = _static_cap(co, limits.lo, limits.hi)
+        if not np.isnan(v):
+            continue
+        for k in range(limits.m):
+            one = Coefficients(
+                *(getattr(co, f)[:, k : k + 1] for f in ("a", "b", "c", "d", "lo", "hi")),
+                *(getattr(co, f) for f in ("e", "elo", "ehi", "ed")),
+            )
+            if np.isnan(_static_cap(one, limits.lo[k : k + 1], limits.hi[k : k + 1])[0]):
+                return limits.names[k]
+        return "the limits"
+    return None
 
 
 def _cusp_halves(limits: ProjectedLimits, s: float, h: float) -> list[SwitchPoint]:
