@@ -252,3 +252,36 @@ def test_a_pchip_knot_where_one_joint_turns_under_velocity_and_acceleration_limi
     assert sol.status == "optimal", sol.message
     assert sol.checks is not None and sol.checks.passed
     assert sol.duration == pytest.approx(value, abs=3 * err + 1e-9 * value)
+
+
+@pytest.mark.slow
+def test_pchip_with_a_cusp_at_every_knot_under_velocity_limits_in_closed_form() -> None:
+    """A review's random case (it ran for more than 10 minutes): PCHIP through 5 waypoints,
+    every interior knot a cusp, joint acceleration and velocity limits.  Between two cusps the
+    piece is a straight joint-space segment traversed rest to rest, so the time between the
+    cusp events is the closed-form trapezoid (or triangle) along it: a_eff = min a_i/|u_i|,
+    v_eff = min v_i/|u_i|, T = L/v_eff + v_eff/a_eff when L ≥ v_eff²/a_eff."""
+    wp = np.array(
+        [
+            [0.33356659, 0.1023893],
+            [-0.48994787, -0.2088316],
+            [-0.35262772, 0.46572976],
+            [-0.97272322, -0.11842262],
+            [-0.23059072, 0.07413653],
+        ]
+    )
+    acc, vel = np.array([1.14894619, 1.50394595]), np.array([0.53822774, 0.70654752])
+    path = SplinePath(wp, interpolation="pchip", coordinates=POINT_MASS.coordinates)
+    lims = [AccelerationLimit(acc), VelocityLimit(vel)]
+    sol = toptrack.solve(toptrack.Problem(POINT_MASS, path, lims))
+    assert sol.status == "optimal", sol.message
+    assert sol.checks is not None and sol.checks.passed
+    cusps = [e for e in sol.events if e.kind == "cusp"]
+    assert [e.s for e in cusps] == pytest.approx([0.25, 0.5, 0.75], abs=1e-12)
+    for k in (1, 2):
+        d = wp[k + 1] - wp[k]
+        length = float(np.linalg.norm(d))
+        unit = np.abs(d) / length
+        a, v = float(np.min(acc / unit)), float(np.min(vel / unit))
+        expected = length / v + v / a if length >= v * v / a else 2 * math.sqrt(length / a)
+        assert cusps[k].t - cusps[k - 1].t == pytest.approx(expected, rel=1e-9)
