@@ -262,9 +262,19 @@ def solve_phase_plane(
             limit=name,
         )
 
+    delta = 1e-6 * length  # half-width of the bridge through a singular point
+
     def curve(y0: list[float], mode: int, label: str, meet: CurveSet | None = None) -> Curve:
         direction = 1 if mode == MAX else -1
         limit = s_end if direction > 0 else s_start
+        # a curve ends where a cusp's bridge begins: beyond it the rows' inertia vanishes and
+        # an extremal curve only runs off to ṡ → ∞ (the cusp's own halves cover the bridge)
+        if direction > 0:
+            ahead = [x - delta for x in cusps if x - delta > y0[0]]
+            limit = min([limit, *ahead])
+        else:
+            ahead = [x + delta for x in cusps if x + delta < y0[0]]
+            limit = max([limit, *ahead])
         return integrate_curve(
             limits,
             0.0,
@@ -280,8 +290,6 @@ def solve_phase_plane(
             first_step=first,
             breakpoints=limits_bps,
         )
-
-    delta = 1e-6 * length  # half-width of the bridge through a singular point
 
     def start_states(p: SwitchPoint) -> tuple[list[float], list[float]]:
         """Where the backward and forward curves of a switch point start."""
