@@ -18,7 +18,7 @@ from ..path.base import Path
 from ..system.base import System
 from ..system.drive import DriveModel
 from .base import FloatArray, SecondOrderLimit
-from .force import _check_size, joint_velocity_reversals, positive_vector
+from .force import _check_size, joint_velocity_reversals, motion_sign, positive_vector
 
 __all__ = ["CurrentLimit", "DriveLimit", "VoltageLimit"]
 
@@ -59,6 +59,17 @@ class DriveLimit(SecondOrderLimit):
         a, b, c, d = self.drives.path_rows(system, q, dq, ddq)[self._which]
         return a, b, c, d
 
+    def quantity(
+        self,
+        system: System,
+        q: FloatArray,
+        v: FloatArray,
+        acc: FloatArray,
+        direction: FloatArray | None = None,
+    ) -> FloatArray:
+        of = self.drives.voltage if self._which else self.drives.current
+        return of(system.inverse_dynamics(q, v, acc), v, acc, motion_sign(v, direction))
+
     def breakpoints(self, system: System, path: Path) -> FloatArray:
         f = self.drives.coulomb_friction
         if not np.any(f > 0):
@@ -76,17 +87,6 @@ class VoltageLimit(DriveLimit):
     def __init__(self, drives: DriveModel, bounds: Sequence[Any], *, field: str = "limits.voltage"):
         super().__init__(drives, bounds, field=field)
 
-    def quantity(
-        self,
-        system: System,
-        q: FloatArray,
-        v: FloatArray,
-        acc: FloatArray,
-        direction: FloatArray | None = None,
-    ) -> FloatArray:
-        sign_of = v if direction is None else np.where(v != 0, v, direction)
-        return self.drives.voltage(system.inverse_dynamics(q, v, acc), v, acc, sign_of)
-
 
 class CurrentLimit(DriveLimit):
     """``|i_j| ≤ I_max,j`` (A): the armature currents (rows ``I1``…)."""
@@ -97,14 +97,3 @@ class CurrentLimit(DriveLimit):
 
     def __init__(self, drives: DriveModel, bounds: Sequence[Any], *, field: str = "limits.current"):
         super().__init__(drives, bounds, field=field)
-
-    def quantity(
-        self,
-        system: System,
-        q: FloatArray,
-        v: FloatArray,
-        acc: FloatArray,
-        direction: FloatArray | None = None,
-    ) -> FloatArray:
-        sign_of = v if direction is None else np.where(v != 0, v, direction)
-        return self.drives.current(system.inverse_dynamics(q, v, acc), v, acc, sign_of)

@@ -14,7 +14,7 @@ from ..path.base import Path
 from ..system.base import System
 from .base import FloatArray, SecondOrderLimit
 
-__all__ = ["ForceLimit", "LinearForceLimit", "positive_vector"]
+__all__ = ["ForceLimit", "LinearForceLimit", "motion_sign", "positive_vector"]
 
 
 def positive_vector(values: Any, field: str, *, allow_zero: bool = False) -> FloatArray:
@@ -108,8 +108,7 @@ class ForceLimit(SecondOrderLimit):
         acc: FloatArray,
         direction: FloatArray | None = None,
     ) -> FloatArray:
-        sign_of = v if direction is None else np.where(v != 0, v, direction)
-        return system.inverse_dynamics(q, v, acc) + self.friction(v, sign_of)
+        return system.inverse_dynamics(q, v, acc) + self.friction(v, motion_sign(v, direction))
 
     @property
     def has_friction(self) -> bool:
@@ -128,6 +127,12 @@ class ForceLimit(SecondOrderLimit):
         if self.coulomb is None or not np.any(self.coulomb > 0):
             return np.zeros(0)
         return joint_velocity_reversals(path, np.nonzero(self.coulomb > 0)[0])
+
+
+def motion_sign(v: FloatArray, direction: FloatArray | None) -> FloatArray:
+    """What Coulomb friction takes the sign of: the joint velocity ``v``, or where it is 0 (a
+    rest point) the direction of motion ``direction`` (the path tangent q′), if given."""
+    return v if direction is None else np.asarray(np.where(v != 0, v, direction), dtype=float)
 
 
 def joint_velocity_reversals(path: Path, joints: ArrayLike, samples: int = 2049) -> FloatArray:

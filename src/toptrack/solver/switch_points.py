@@ -160,6 +160,51 @@ def _static_cap(co: Coefficients, lo: FloatArray, hi: FloatArray) -> tuple[float
     return v, int(np.argmin(gap))
 
 
+def _bound_size(limits: ProjectedLimits) -> FloatArray:
+    """Each second-order row's bound magnitude ``max(|lo|, |hi|)`` over its finite bounds."""
+    return np.asarray(
+        np.maximum(
+            np.where(np.isfinite(limits.hi), np.abs(limits.hi), 0.0),
+            np.where(np.isfinite(limits.lo), np.abs(limits.lo), 0.0),
+        ),
+        dtype=float,
+    )
+
+
+def _rows(co: Coefficients, keep: slice | NDArray[np.bool_]) -> Coefficients:
+    """``co`` with only the second-order rows ``keep`` (the first-order rows unchanged)."""
+    return Coefficients(
+        co.a[:, keep],
+        co.b[:, keep],
+        co.c[:, keep],
+        co.d[:, keep],
+        co.lo[:, keep],
+        co.hi[:, keep],
+        co.e,
+        co.elo,
+        co.ehi,
+        co.ed,
+    )
+
+
+def _one_sided(limits: ProjectedLimits, s: float, side: int, h: float) -> Coefficients:
+    """Coefficients just beside ``s`` on ``side`` and at ``s + side·h``, ``s + 2 side·h``."""
+    pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
+    return safe_evaluate(limits, pts)
+
+
+def _crossing_slope(co: Coefficients, k: int, side: int, h: float, v: float) -> float | None:
+    """``x′ = d(ṡ²)/ds`` along row ``k``'s singular arc through ``(s, v)`` on ``side``, from
+    :func:`_one_sided` coefficients (L'Hôpital, one-sided second-order differences):
+    ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``; ``None`` if undefined."""
+    row = [getattr(co, f)[:, k] for f in ("a", "b", "c", "d")]
+    da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
+    denom = da / 2 + float(row[1][0]) + float(row[3][0]) / (2 * v)
+    if not denom:
+        return None
+    return float(-(db * v * v + dd * v + dc) / denom)
+
+
 def cusp_blocked(limits: ProjectedLimits, s: float) -> str | None:
     """At a cusp ``s``: the name of a row that no path velocity satisfies from one side
     (``b ṡ² + d ṡ + c`` outside its bounds for every ``ṡ ≥ 0``; every ``a`` vanishes), or
@@ -171,10 +216,7 @@ def cusp_blocked(limits: ProjectedLimits, s: float) -> str | None:
         if not np.isnan(v):
             continue
         for k in range(limits.m):
-            one = Coefficients(
-                *(getattr(co, f)[:, k : k + 1] for f in ("a", "b", "c", "d", "lo", "hi")),
-                *(getattr(co, f) for f in ("e", "elo", "ehi", "ed")),
-            )
+            one = _rows(co, slice(k, k + 1))
             if np.isnan(_static_cap(one, limits.lo[k : k + 1], limits.hi[k : k + 1])[0]):
                 return limits.names[k]
         return "the limits"
@@ -189,18 +231,14 @@ def _cusp_halves(limits: ProjectedLimits, s: float, h: float) -> list[SwitchPoin
     ``q″`` does) and its own crossing slope (L'Hôpital with one-sided differences)."""
     out: list[SwitchPoint] = []
     for side in (-1, 1):
-        pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
-        co = safe_evaluate(limits, pts)
+        co = _one_sided(limits, s, side, h)
         v, k = _static_cap(co, limits.lo, limits.hi)
         cap = float(co.velocity_cap()[0])
         if not np.isfinite(v) or not v > 0 or k < 0 or cap < v:
             continue
-        row = [getattr(co, f)[:, k] for f in ("a", "b", "c", "d")]
-        da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
-        denom = da / 2 + float(row[1][0]) + float(row[3][0]) / (2 * v)
-        if not denom:
+        xp = _crossing_slope(co, k, side, h, v)
+        if xp is None:
             continue
-        xp = -(db * v * v + dd * v + dc) / denom
         name = "arriving" if side < 0 else "leaving"
         out.append(
             SwitchPoint(
@@ -221,17 +259,12 @@ def _knot_singular(limits: ProjectedLimits, s: float, k: int, h: float) -> Switc
     largest ``ṡ`` (``b_k``, ``c_k``, ``d_k`` of that side); the motion crosses at the smaller
     one, ``ṡ*`` — on that side along the row's singular arc (its one-sided L'Hôpital slope,
     ``side``), on the other side as a regular point (the row is not at its bound there)."""
-    found: list[tuple[float, int]] = []
+    found: list[tuple[float, int, Coefficients]] = []
     for side in (-1, 1):
-        pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
-        co = safe_evaluate(limits, pts)
-        one = Coefficients(
-            *(getattr(co, f)[:, k : k + 1] for f in ("a", "b", "c", "d", "lo", "hi")),
-            *(getattr(co, f) for f in ("e", "elo", "ehi", "ed")),
-        )
-        v, _ = _static_cap(one, limits.lo[k : k + 1], limits.hi[k : k + 1])
-        found.append((v, side))
-    v, side = min(found)
+        co = _one_sided(limits, s, side, h)
+        v, _ = _static_cap(_rows(co, slice(k, k + 1)), limits.lo[k : k + 1], limits.hi[k : k + 1])
+        found.append((v, side, co))
+    v, side, co = min(found, key=lambda f: (f[0], f[1]))
     if not (np.isfinite(v) and v > 0):
         return None
     # the row must set the MVC on its binding side, and no other limit may be lower on
@@ -240,37 +273,17 @@ def _knot_singular(limits: ProjectedLimits, s: float, k: int, h: float) -> Switc
     cap = float(np.min(boundary_profile(limits, sides).value))
     if not np.isfinite(cap) or cap < v * (1 - 1e-6):
         return None
-    pts = np.array([float(np.nextafter(s, side * np.inf)), s + side * h, s + 2 * side * h])
-    co = safe_evaluate(limits, pts)
-    row = [getattr(co, f)[:, k] for f in ("a", "b", "c", "d")]
-    da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
-    denom = da / 2 + float(row[1][0]) + float(row[3][0]) / (2 * v)
-    if not denom:
+    xp = _crossing_slope(co, k, side, h, v)
+    if xp is None:
         return None
-    xp = -(db * v * v + dd * v + dc) / denom
     # the rows that keep their inertia bound s̈ there: the row's singular arc is followed
     # only as far as they allow; arriving (left) needs s̈ ≥ x′/2, leaving (right) s̈ ≤ x′/2
     # to stay inside the row's bound, so the crossing takes the nearest admissible s̈
-    one = safe_evaluate(limits, pts[:1])
-    bound = np.maximum(
-        np.where(np.isfinite(limits.hi), np.abs(limits.hi), 0.0),
-        np.where(np.isfinite(limits.lo), np.abs(limits.lo), 0.0),
-    )
-    usage = np.abs(one.a[0]) / np.where(bound > 0, bound, 1.0)
+    bound = _bound_size(limits)
+    usage = np.abs(co.a[0]) / np.where(bound > 0, bound, 1.0)
     live = usage > 1e-8 * float(np.max(usage, initial=0.0))
-    masked = Coefficients(
-        one.a[:, live],
-        one.b[:, live],
-        one.c[:, live],
-        one.d[:, live],
-        one.lo[:, live],
-        one.hi[:, live],
-        one.e,
-        one.elo,
-        one.ehi,
-        one.ed,
-    )
-    sdd = float(xp / 2)
+    masked = _rows(co, live)
+    sdd = xp / 2
     if np.any(live):
         bd = acceleration_bounds(masked, np.array([v]))
         lower, upper = float(bd.lower[0]), float(bd.upper[0])
@@ -354,10 +367,7 @@ def _singular_points(
     # a row's inertia a_k relative to its bound: how much of the bound a unit of s̈ takes;
     # comparable between rows, so a row that is round-off everywhere (a joint that does not
     # move along the path) is told from a genuine zero crossing
-    bound = np.maximum(
-        np.where(np.isfinite(co.hi), np.abs(co.hi), 0.0),
-        np.where(np.isfinite(co.lo), np.abs(co.lo), 0.0),
-    )
+    bound = _bound_size(limits)
     with np.errstate(divide="ignore", invalid="ignore"):
         usage = np.where(bound > 0, np.abs(co.a) / bound, 0.0)
     noise = 1e-10 * float(np.max(usage, initial=0.0))
@@ -369,12 +379,8 @@ def _singular_points(
         a = co.a[:, k]
         roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
         if bps.size:
-            bound_k = max(
-                abs(float(limits.hi[k])) if np.isfinite(limits.hi[k]) else 0.0,
-                abs(float(limits.lo[k])) if np.isfinite(limits.lo[k]) else 0.0,
-            )
             flips = np.sign(a_lo[:, k]) * np.sign(a_hi[:, k]) < 0
-            big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound_k, 1e-300)
+            big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound[k], 1e-300)
             roots += [float(x) for x in bps[flips & (big > noise)]]
         crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
         for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]:
