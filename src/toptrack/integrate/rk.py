@@ -34,6 +34,7 @@ __all__ = [
     "Step",
     "Stepper",
     "VernerStepper",
+    "barycentric",
     "make_stepper",
     "rk_step",
 ]
@@ -81,6 +82,23 @@ def rk_step(
         y_new = y + hh * np.tensordot(tableau.b, k, axes=1)
         err = hh * np.tensordot(tableau.e, k, axes=1)
     return y_new, err
+
+
+def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatArray:
+    """The polynomial through ``values`` (``(d, 17)``) at the Chebyshev–Lobatto points of the
+    step ``[t0, t0 + h]``, at times ``t`` (barycentric formula; exact at the anchors)."""
+    tt = np.asarray(t, dtype=float)
+    scalar = tt.ndim == 0
+    theta = np.atleast_1d((tt - t0) / h)
+    diff = theta[:, None] - _CHEB[None, :]
+    exact_hit = diff == 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        weights = _CHEB_W[None, :] / diff
+        out = (values @ weights.T) / weights.sum(axis=1)
+    rows, cols = np.nonzero(exact_hit)
+    if rows.size:
+        out[:, rows] = values[:, cols]
+    return np.asarray(out[:, 0] if scalar else out, dtype=float)
 
 
 class Step(ABC):
@@ -145,19 +163,7 @@ class VernerStep(Step):
         return rk_step(self.fun, self.tableau, self.t0, self.y0[:, None], t - self.t0)[0][:, 0]
 
     def __call__(self, t: ArrayLike) -> FloatArray:
-        tt = np.asarray(t, dtype=float)
-        scalar = tt.ndim == 0
-        theta = np.atleast_1d((tt - self.t0) / self.h)
-        values = self._node_values()
-        diff = theta[:, None] - _CHEB[None, :]
-        exact_hit = diff == 0.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            weights = _CHEB_W[None, :] / diff
-            out = (values @ weights.T) / weights.sum(axis=1)
-        rows, cols = np.nonzero(exact_hit)
-        if rows.size:
-            out[:, rows] = values[:, cols]
-        return np.asarray(out[:, 0] if scalar else out, dtype=float)
+        return barycentric(self._node_values(), self.t0, self.h, t)
 
     def truncate(self, t: float) -> VernerStep:
         if t == self.t1:
@@ -268,7 +274,7 @@ class VernerStepper(Stepper):
         max_growth = 5.0
         while True:
             min_h = 16.0 * np.finfo(float).eps * max(abs(self.t), abs(h))
-            if h < min_h:
+            if not h >= min_h or h == 0.0:  # (t = 0 gives min_h = 0)
                 raise IntegrationFailure("step size collapsed", self.t, self.y)
             hs = self.direction * h
             y_new, err = rk_step(self.fun, self.tableau, self.t, self.y[:, None], hs)

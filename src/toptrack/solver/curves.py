@@ -218,6 +218,7 @@ class Curve:
     n_steps: int = 0
     label: str = ""
     _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
+    _pack: tuple[FloatArray, FloatArray, FloatArray] | bool | None = field(default=None, repr=False)
 
     def steps(self) -> list[Step]:
         return [st for p in self.pieces for st in p.steps]
@@ -266,11 +267,40 @@ class Curve:
         idx = np.clip(idx, 0, len(steps) - 1)
         if not increasing:
             idx = len(steps) - 1 - idx
+        packed = self._packed()
+        if packed is not None:
+            from .kernel import invert_steps
+
+            sel = np.nonzero(inside)[0]
+            t_sel = np.empty(sel.size)
+            v_sel = np.empty(sel.size)
+            invert_steps(*packed, idx[sel], sigma[sel], t_sel, v_sel)
+            t_out[sel], v_out[sel], i_out[sel] = t_sel, v_sel, idx[sel]
+            return t_out, v_out, i_out
         for i in np.unique(idx[inside]):
             mask = inside & (idx == i)
             t_out[mask], v_out[mask] = _invert(steps[int(i)], sigma[mask])
             i_out[mask] = i
         return t_out, v_out, i_out
+
+    def _packed(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """Every step's continuous-extension anchors, starts and sizes as arrays for the
+        compiled inversion (:func:`toptrack.solver.kernel.invert_steps`), or ``None`` (a step
+        without anchors, or no compiled kernels)."""
+        if self._pack is None:
+            steps = self._lookup()[0]
+            anchors = [getattr(st, "_node_values", None) for st in steps]
+            from .kernel import jit_enabled
+
+            if not jit_enabled() or any(a is None for a in anchors):
+                self._pack = False
+            else:
+                self._pack = (
+                    np.ascontiguousarray(np.stack([a() for a in anchors])),  # type: ignore[misc]
+                    np.array([st.t0 for st in steps], dtype=float),
+                    np.array([st.t1 - st.t0 for st in steps], dtype=float),
+                )
+        return self._pack if isinstance(self._pack, tuple) else None
 
     def velocity_at(self, s: ArrayLike) -> FloatArray:
         """``ṡ`` of the curve as a function of ``s`` (``nan`` where the curve does not reach)."""
@@ -297,6 +327,15 @@ class CurveSet:
 
 def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Times and velocities where ``σ(t) = target`` within a step (``σ`` monotone)."""
+    anchors = getattr(step, "_node_values", None)
+    if anchors is not None:
+        from .kernel import invert, jit_enabled
+
+        if jit_enabled():
+            t_c = np.empty(targets.shape)
+            v_c = np.empty(targets.shape)
+            invert(anchors(), float(step.t0), float(step.t1 - step.t0), targets, t_c, v_c)
+            return t_c, v_c
     sa, sb = float(step.y0[0]), float(step.y1[0])
     if sa == sb:
         return np.full(targets.shape, step.t0), np.full(targets.shape, step.y0[1])
@@ -607,6 +646,7 @@ def integrate_curve(
     active, reason = initial_active(limits, origin, float(y[1]), mode, direction)
     if active is None:
         return finish("infeasible", t, y, reason)
+    kernel = _kernel(limits) if method == "verner98" else None
     zero_pieces = 0
     knot: float | None = None  # the breakpoint the curve sits on (origin + σ may round off it)
     while True:
@@ -618,18 +658,23 @@ def integrate_curve(
             return finish("failed", t, y, "too many changes of the active limit (chattering)")
         ev = _Events(limits, rhs, direction, s_limit, meet, next_breakpoint(s_now))
         try:
-            stepper = make_stepper(method, rhs, t, y, direction, rtol, atol, first_step)
+            stepper: _PieceStepper = (
+                _NumpyStepper(method, rhs, ev, t, y, direction, rtol, atol, first_step)
+                if kernel is None
+                else _KernelStepper(
+                    kernel, rhs, ev, t, y, direction, s_limit, rtol, atol, first_step
+                )
+            )
         except IntegrationFailure as exc:
             return finish("failed", t, y, str(exc))
         while True:
             try:
-                step = stepper.step()
+                step, hit = stepper.step()
             except IntegrationFailure as exc:
                 return finish("failed", exc.t, exc.y, f"integration failed: {exc}")
             total_steps += 1
             if total_steps > max_steps:
                 return finish("failed", step.t1, step.y1, "too many steps")
-            hit = _first_event(step, ev)
             if hit is None:
                 piece.steps.append(step)
                 continue
@@ -675,6 +720,148 @@ def integrate_curve(
                 if spec.kind in ("row", "vrow")
                 else None,
             )
+
+
+class _PieceStepper:
+    """Steps of one piece, each with its earliest event ``(t, index into ev.specs)``."""
+
+    last_step_size: float
+
+    def step(self) -> tuple[Step, tuple[float, int] | None]:
+        raise NotImplementedError
+
+
+class _NumpyStepper(_PieceStepper):
+    """The numpy path: any stepper of :mod:`toptrack.integrate.rk`, events by
+    :func:`_first_event`."""
+
+    def __init__(
+        self,
+        method: str,
+        rhs: PhaseRhs,
+        ev: _Events,
+        t: float,
+        y: FloatArray,
+        direction: int,
+        rtol: float,
+        atol: ArrayLike,
+        first_step: float | None,
+    ):
+        self.ev = ev
+        self.stepper = make_stepper(method, rhs, t, y, direction, rtol, atol, first_step)
+        self.last_step_size = self.stepper.last_step_size
+
+    def step(self) -> tuple[Step, tuple[float, int] | None]:
+        step = self.stepper.step()
+        self.last_step_size = self.stepper.last_step_size
+        return step, _first_event(step, self.ev)
+
+
+class _MeetEvents(_Events):
+    """Only the crossing of other curves, of an :class:`_Events` (for the kernel path)."""
+
+    def __init__(self, ev: _Events):
+        self.__dict__.update(ev.__dict__)
+        self.index = next(i for i, sp in enumerate(ev.specs) if sp.kind == "meet")
+        self.specs = [ev.specs[self.index]]
+        self.rows = self.vrows = np.zeros(0, dtype=int)
+        self.sides = self.vsides = np.zeros(0, dtype=int)
+
+
+class _KernelStepper(_PieceStepper):
+    """The compiled path (:mod:`toptrack.solver.kernel`): Verner 9(8) steps and the scan of
+    every event but ``meet``, which is scanned here on the step's continuous extension."""
+
+    def __init__(
+        self,
+        kernel: Any,
+        rhs: PhaseRhs,
+        ev: _Events,
+        t: float,
+        y: FloatArray,
+        direction: int,
+        s_limit: float,
+        rtol: float,
+        atol: ArrayLike,
+        first_step: float | None,
+    ):
+        from .kernel import (
+            KIND_BREAKPOINT,
+            KIND_PATH_END,
+            KIND_ROW,
+            KIND_STALL,
+            KIND_VROW,
+            KernelPiece,
+        )
+
+        codes = {
+            "row": KIND_ROW,
+            "vrow": KIND_VROW,
+            "stall": KIND_STALL,
+            "path_end": KIND_PATH_END,
+            "breakpoint": KIND_BREAKPOINT,
+        }
+        own = [i for i, sp in enumerate(ev.specs) if sp.kind != "meet"]
+        self.index = np.array(own, dtype=np.int64)
+        specs = [ev.specs[i] for i in own]
+        active = rhs.active
+        self.rhs = rhs
+        self.piece = KernelPiece(
+            kernel,
+            active.row,
+            active.side,
+            active.order,
+            rhs.origin,
+            rhs.window,
+            np.array([codes[sp.kind] for sp in specs], dtype=np.int64),
+            np.array([sp.row for sp in specs], dtype=np.int64),
+            np.array([sp.side for sp in specs], dtype=np.int64),
+            np.array([sp.value for sp in specs], dtype=float),
+            direction,
+            s_limit,
+            rtol,
+            np.asarray(atol, dtype=float),
+        )
+        self.meet = _MeetEvents(ev) if ev.meet is not None else None
+        self.t, self.y = float(t), np.asarray(y, dtype=float).copy()
+        h = first_step if first_step else self.piece.first_step(self.t, self.y)
+        self.rhs.n_evals += self.piece.n_evals
+        self.piece.n_evals = 0
+        if not math.isfinite(h):
+            raise IntegrationFailure("right-hand side not finite at the start", self.t, self.y)
+        self.last_step_size = abs(float(h))
+
+    def step(self) -> tuple[Step, tuple[float, int] | None]:
+        _, step, h_next, theta, index = self.piece.step(self.t, self.y, self.last_step_size)
+        self.rhs.n_evals += self.piece.n_evals
+        self.piece.n_evals = 0
+        if step is None:
+            raise IntegrationFailure("step size collapsed", self.t, self.y)
+        hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
+        if self.meet is not None:
+            other = _first_event(step, self.meet)
+            if other is not None:
+                t_m = other[0]
+                if (
+                    hit is None
+                    or (t_m - hit[0]) * (step.t1 - step.t0) < 0
+                    or (t_m == hit[0] and self.meet.index < hit[1])
+                ):
+                    hit = (t_m, self.meet.index)
+        self.t, self.y = step.t1, step.y1
+        self.last_step_size = h_next
+        return step, hit
+
+
+def _kernel(limits: ProjectedLimits) -> Any:
+    """The compiled kernel of ``limits`` (built once per object), or ``None``."""
+    cached = limits.__dict__.get("_kernel", False)
+    if cached is False:
+        from .kernel import Kernel
+
+        cached = Kernel.create(limits)
+        limits.__dict__["_kernel"] = cached
+    return cached
 
 
 def _window(bps: FloatArray, s_now: float, direction: int) -> tuple[float, float] | None:

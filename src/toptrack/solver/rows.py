@@ -14,6 +14,7 @@ row k, "lower ≤ upper" is a quadratic inequality in ``ṡ`` (``b`` gives the �
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -137,7 +138,7 @@ def _first_failure(qa: FloatArray, qb: FloatArray, qc: FloatArray) -> FloatArray
     with np.errstate(divide="ignore", invalid="ignore"):
         root = -qc / qb
         out = np.where(lin & (qb < 0), root, out)
-        quad = ok & (qa != 0)
+        quad = ok & (qa != 0) & np.isfinite(qc)  # an infinite bound never fails
         disc = qb * qb - 4 * qa * qc
         sq = np.sqrt(np.where(disc >= 0, disc, 0.0))
         # stable roots: r1 r2 = c/a, q = −(b + sign(b) √disc)/2
@@ -156,12 +157,28 @@ def _first_failure(qa: FloatArray, qb: FloatArray, qc: FloatArray) -> FloatArray
     return np.asarray(out, dtype=float)
 
 
+def _compiled_mvc() -> Any:
+    """The compiled closed form of the MVC (:func:`toptrack.solver.kernel.mvc_pairs`), or
+    ``None`` (no numba, or ``TOPTRACK_NO_JIT``)."""
+    from .kernel import jit_enabled, mvc_pairs
+
+    return mvc_pairs if jit_enabled() else None
+
+
 def max_velocity(co: Coefficients) -> MaxVelocity:
     """The MVC at each point of ``co`` (closed form, vectorized over points and row pairs)."""
     count, m = co.a.shape
     acc = np.full(count, np.inf)
     pair = np.full((count, 2), -1, dtype=np.int64)
-    if m:
+    compiled = _compiled_mvc() if m else None
+    if compiled is not None:
+        pair = np.empty((count, 2), dtype=np.int64)
+        compiled(
+            *(np.ascontiguousarray(x, dtype=float) for x in (co.a, co.b, co.c, co.d, co.lo, co.hi)),
+            acc,
+            pair,
+        )
+    elif m:
         a, b, c, d = co.a, co.b, co.c, co.d
         with np.errstate(divide="ignore", invalid="ignore"):
             # lower candidate of row j: (Bl_j − r_j)/a_j; upper of row k: (Bu_k − r_k)/a_k

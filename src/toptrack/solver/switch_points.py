@@ -20,7 +20,9 @@ above the optimum.  A missing candidate shows up as a gap in the envelope of the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -115,17 +117,25 @@ def _velocity_function(limits: ProjectedLimits, s: FloatArray) -> FloatArray:
     return np.asarray(need - bd.lower, dtype=float)
 
 
-def _bisect(pred: object, a: float, b: float) -> float:
-    """Boundary between ``pred(a)`` and ``pred(b)`` (which differ), to round-off."""
-    fa = pred(a)  # type: ignore[operator]
-    for _ in range(200):
-        mid = 0.5 * (a + b)
-        if mid in (a, b):
+def _bisect(keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> float:
+    """Boundary between ``keys(a)`` and ``keys(b)`` (which differ), to round-off.
+
+    ``keys`` maps points to one value each (vectorized); each pass evaluates it at 31 points
+    of the bracket at once and keeps the sub-interval where the value first differs from
+    ``a``'s: 5 bits per pass, one batched evaluation instead of five single ones."""
+    key_a = keys(np.array([a]))[0]
+    for _ in range(80):
+        xs = np.linspace(a, b, 33)[1:-1]
+        xs = np.unique(xs[(xs > a) & (xs < b)])
+        if xs.size == 0:
             break
-        if pred(mid) == fa:  # type: ignore[operator]
-            a = mid
+        differ = np.nonzero(keys(xs) != key_a)[0]
+        if differ.size == 0:
+            a = float(xs[-1])
         else:
-            b = mid
+            i = int(differ[0])
+            b = float(xs[i])
+            a = float(xs[i - 1]) if i > 0 else a
     return 0.5 * (a + b)
 
 
@@ -484,54 +494,69 @@ def find_switch_points(
     g[inner] = _tangent_function(limits, grid[inner], h)
     for bp in limits.breakpoints:  # a stencil across a knot sees the MVC's jump, not a slope
         g[np.abs(grid - bp) <= 1.5 * h] = np.nan
-    for i in range(len(grid) - 1):
-        same = (prof.pair[i] == prof.pair[i + 1]).all()
-        if not (acc_binding[i] and acc_binding[i + 1] and same):
+    same_pair = np.all(prof.pair[:-1] == prof.pair[1:], axis=1)
+    both_acc = acc_binding[:-1] & acc_binding[1:]
+    with np.errstate(invalid="ignore"):
+        falls = np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] > 0) & (g[1:] <= 0)
+    for i in np.nonzero(both_acc & same_pair & falls)[0]:
+        try:
+            root = float(
+                brentq(
+                    lambda x: float(_tangent_function(limits, np.array([x]), h)[0]),
+                    grid[i],
+                    grid[i + 1],
+                    xtol=4 * _EPS * max(abs(grid[i]), length),
+                )
+            )
+        except ValueError:  # NaN inside (the MVC infinite to round-off there)
             continue
-        if np.isfinite(g[i]) and np.isfinite(g[i + 1]) and g[i] > 0 >= g[i + 1]:
+        add(root, "tangent")
+
+    # kinks: the pair of rows setting the acceleration MVC changes; the binding velocity
+    # row changes; the MVC changes between its acceleration and velocity parts
+    def pair_key(x: FloatArray) -> NDArray[Any]:
+        pair = boundary_profile(limits, x).pair
+        return np.asarray(pair[:, 0] * (limits.m + 1) + pair[:, 1])
+
+    def vrow_key(x: FloatArray) -> NDArray[Any]:
+        return np.asarray(boundary_profile(limits, x).vrow)
+
+    def binding_key(x: FloatArray) -> NDArray[Any]:
+        p = boundary_profile(limits, x)
+        return np.asarray(p.mvc_acc < p.vlc)
+
+    both_vel = ~acc_binding[:-1] & ~acc_binding[1:]
+    kinks = both_acc & ~same_pair
+    vkinks = both_vel & (prof.vrow[:-1] != prof.vrow[1:])
+    transitions = acc_binding[:-1] != acc_binding[1:]
+    for i in np.nonzero(kinks | vkinks | transitions)[0]:
+        a, b = float(grid[i]), float(grid[i + 1])
+        if kinks[i]:
+            add(_bisect(pair_key, a, b), "kink")
+        if vkinks[i]:
+            add(_bisect(vrow_key, a, b), "velocity kink")
+        if transitions[i]:
+            add(_bisect(binding_key, a, b), "transition")
+    # velocity switch points: following the VLC becomes possible again
+    vel = ~acc_binding & np.isfinite(prof.vlc)
+    if np.any(vel):
+        f = _velocity_function(limits, grid)
+        with np.errstate(invalid="ignore"):
+            rises = (f[:-1] < 0) & (f[1:] >= 0)
+        same_vrow = prof.vrow[:-1] == prof.vrow[1:]
+        for i in np.nonzero(vel[:-1] & vel[1:] & same_vrow & rises)[0]:
             try:
                 root = float(
                     brentq(
-                        lambda x: float(_tangent_function(limits, np.array([x]), h)[0]),
+                        lambda x: float(_velocity_function(limits, np.array([x]))[0]),
                         grid[i],
                         grid[i + 1],
                         xtol=4 * _EPS * max(abs(grid[i]), length),
                     )
                 )
-            except ValueError:  # NaN inside (the MVC infinite to round-off there)
+            except ValueError:  # NaN inside
                 continue
-            add(root, "tangent")
-    # kinks: the pair of rows setting the acceleration MVC changes; the binding velocity
-    # row changes; the MVC changes between its acceleration and velocity parts
-    for i in range(len(grid) - 1):
-        a, b = float(grid[i]), float(grid[i + 1])
-        if acc_binding[i] and acc_binding[i + 1] and not (prof.pair[i] == prof.pair[i + 1]).all():
-            add(_bisect(lambda x: _mvc_at(limits, x)[2], a, b), "kink")
-        if not acc_binding[i] and not acc_binding[i + 1] and prof.vrow[i] != prof.vrow[i + 1]:
-            add(_bisect(lambda x: _mvc_at(limits, x)[3], a, b), "velocity kink")
-        if acc_binding[i] != acc_binding[i + 1]:
-            add(
-                _bisect(lambda x: bool(_mvc_at(limits, x)[0] < _mvc_at(limits, x)[1]), a, b),
-                "transition",
-            )
-    # velocity switch points: following the VLC becomes possible again
-    vel = ~acc_binding & np.isfinite(prof.vlc)
-    if np.any(vel):
-        f = _velocity_function(limits, grid)
-        for i in range(len(grid) - 1):
-            if vel[i] and vel[i + 1] and prof.vrow[i] == prof.vrow[i + 1] and f[i] < 0 <= f[i + 1]:
-                try:
-                    root = float(
-                        brentq(
-                            lambda x: float(_velocity_function(limits, np.array([x]))[0]),
-                            grid[i],
-                            grid[i + 1],
-                            xtol=4 * _EPS * max(abs(grid[i]), length),
-                        )
-                    )
-                except ValueError:  # NaN inside
-                    continue
-                add(root, "velocity")
+            add(root, "velocity")
     for bp in limits.breakpoints:
         add(float(bp), "breakpoint")
     out += _singular_points(limits, grid, s_start, s_end, cusps)

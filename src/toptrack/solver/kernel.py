@@ -1,0 +1,1201 @@
+"""The compiled inner loop of an extremal curve (issue 6: speed).
+
+An extremal curve spends almost all of its time in three places: Verner 9(8) steps of
+``d/dt (σ, ṡ) = (ṡ, s̈)`` with one row at its bound, the re-steps of each step's continuous
+extension (:mod:`toptrack.integrate.rk`), and the scan of every row's slack on that extension
+for the next change of the active row (:mod:`toptrack.solver.curves`).  Written in numpy they
+cost ~40–110 µs of interpreter work per right-hand side, for a few flops each.
+
+This module does the same arithmetic, in the same order of decisions, compiled by numba
+(``cache=True``: the machine code is kept on disk beside this file, so the one-time compile of
+a few seconds happens once per installation, not per process).  It works on the Chebyshev
+interpolants of :class:`toptrack.limits.approximation.ChebyshevLimits` (evaluated by
+Clenshaw's recurrence) and knows nothing of robots.  Everything that is not per-step
+arithmetic — which row becomes active at an event, why a curve ends, crossings of other curves
+(``meet``) — stays in :func:`toptrack.solver.curves.integrate_curve`, which calls
+:func:`step_scan` once per accepted step.
+
+This module (and numba with it) is imported only when a curve is first integrated, so
+``import toptrack`` stays light; without numba (or with ``TOPTRACK_NO_JIT=1`` in the
+environment) the pure-numpy path is used, with the same results to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, TypeVar, cast
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..integrate.rk import Step, barycentric
+from ..integrate.tableaus import VERNER98
+
+__all__ = [
+    "KIND_BREAKPOINT",
+    "KIND_PATH_END",
+    "KIND_ROW",
+    "KIND_STALL",
+    "KIND_VROW",
+    "Kernel",
+    "KernelPiece",
+    "KernelStep",
+    "first_failure",
+    "invert",
+    "invert_one",
+    "invert_steps",
+    "jit_enabled",
+    "mvc_pairs",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+KIND_ROW, KIND_VROW, KIND_STALL, KIND_PATH_END, KIND_BREAKPOINT = 0, 1, 2, 3, 4
+_DENSE = 16
+_CHEB = 0.5 * (1.0 - np.cos(np.pi * np.arange(_DENSE + 1) / _DENSE))
+_CHEB_W = np.array([(-1.0) ** j for j in range(_DENSE + 1)])
+_CHEB_W[0] *= 0.5
+_CHEB_W[-1] *= 0.5
+_TAB_A = np.ascontiguousarray(VERNER98.a)
+_TAB_B = np.ascontiguousarray(VERNER98.b)
+_TAB_E = np.ascontiguousarray(VERNER98.e)
+_TAB_C = np.ascontiguousarray(VERNER98.c)
+_ORDER = VERNER98.order
+_MARGIN = 1.0 / 16.0  # extrapolation allowed beyond the path's ends, in stretch lengths
+
+_EPS = float(np.finfo(float).eps)
+_NOISE = 64.0 * _EPS
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+try:
+    import numba
+
+    _njit: Any = numba.njit(cache=True, error_model="numpy", nogil=True)
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - numba is a dependency
+    _njit = None
+    HAVE_NUMBA = False
+
+
+def _jit(fn: _F) -> _F:
+    """Compile ``fn`` with numba (machine code cached on disk), or leave it as Python."""
+    return cast(_F, _njit(fn)) if _njit is not None else fn
+
+
+def jit_enabled() -> bool:
+    """Whether the compiled kernels are used: numba is importable and ``TOPTRACK_NO_JIT`` is
+    unset (or ``0``)."""
+    return HAVE_NUMBA and os.environ.get("TOPTRACK_NO_JIT", "") in ("", "0")
+
+
+eps = _EPS
+noise = _NOISE
+tab_a, tab_b, tab_e, tab_c = _TAB_A, _TAB_B, _TAB_E, _TAB_C
+cheb, cheb_w = _CHEB, _CHEB_W
+order = _ORDER
+margin = _MARGIN
+nan = math.nan
+inf = math.inf
+
+
+@_jit
+def stretch(edges: FloatArray, s: float) -> int:
+    n = edges.size - 1
+    if s >= edges[n]:
+        return n - 1
+    if s < edges[0]:
+        return 0
+    lo, hi = 0, n
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if edges[mid] <= s:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@_jit
+def columns(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    s: float,
+    cols: IntArray,
+    out: FloatArray,
+) -> None:
+    """Clenshaw's recurrence for the columns ``cols`` at ``s`` (NaN far off the path)."""
+    k = stretch(edges, s)
+    lo, hi = edges[k], edges[k + 1]
+    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    if not (abs(x) <= 1.0 + 2.0 * margin):
+        for i in range(cols.size):
+            out[i] = nan
+        return
+    n = ndeg[k]
+    x2 = 2.0 * x
+    for i in range(cols.size):
+        col = cols[i]
+        b1 = 0.0
+        b2 = 0.0
+        for j in range(n - 1, 0, -1):
+            tmp = x2 * b1 - b2 + coef[k, j, col]
+            b2 = b1
+            b1 = tmp
+        out[i] = x * b1 - b2 + coef[k, 0, col]
+
+
+@_jit
+def clip(s: float, wlo: float, whi: float) -> float:
+    if s < wlo:
+        return wlo
+    if s > whi:
+        return whi
+    return s
+
+
+@_jit
+def accel(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    sigma: float,
+    sd: float,
+    buf: FloatArray,
+) -> float:
+    """``s̈`` with the active row at its bound (``order_ = 2``: columns a, b, c, d of the
+    row; ``1``: columns e, e′ of the followed velocity row)."""
+    columns(edges, coef, ndeg, clip(origin + sigma, wlo, whi), acols, buf)
+    if order_ == 2:
+        return float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
+    return float(-buf[1] * sd * sd / buf[0])
+
+
+@_jit
+def rk(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    ys: float,
+    yv: float,
+    h: float,
+    out: FloatArray,
+    buf: FloatArray,
+    kk: FloatArray,
+) -> None:
+    """One Verner 9(8) step from ``(σ, ṡ) = (ys, yv)``: ``out = (σ₁, ṡ₁, err_σ, err_ṡ)``."""
+    stages = tab_b.size
+    for i in range(stages):
+        ss = 0.0
+        sv = 0.0
+        for j in range(i):
+            aij = tab_a[i, j]
+            if aij != 0.0:
+                ss += aij * kk[j, 0]
+                sv += aij * kk[j, 1]
+        zs = ys + h * ss
+        zv = yv + h * sv
+        kk[i, 0] = zv
+        kk[i, 1] = accel(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, zs, zv, buf)
+    bs = 0.0
+    bv = 0.0
+    es = 0.0
+    ev = 0.0
+    for i in range(stages):
+        bs += tab_b[i] * kk[i, 0]
+        bv += tab_b[i] * kk[i, 1]
+        es += tab_e[i] * kk[i, 0]
+        ev += tab_e[i] * kk[i, 1]
+    out[0] = ys + h * bs
+    out[1] = yv + h * bv
+    out[2] = h * es
+    out[3] = h * ev
+
+
+@_jit
+def rk_nodes(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    ys: float,
+    yv: float,
+    h: float,
+    y1s: float,
+    y1v: float,
+    out: FloatArray,
+) -> None:
+    """The continuous extension's anchors: re-steps to the Chebyshev–Lobatto points."""
+    buf = np.empty(4)
+    kk = np.empty((tab_b.size, 2))
+    res = np.empty(4)
+    out[0, 0] = ys
+    out[1, 0] = yv
+    for j in range(1, cheb.size - 1):
+        rk(
+            edges,
+            coef,
+            ndeg,
+            acols,
+            order_,
+            bound,
+            origin,
+            wlo,
+            whi,
+            ys,
+            yv,
+            cheb[j] * h,
+            res,
+            buf,
+            kk,
+        )
+        out[0, j] = res[0]
+        out[1, j] = res[1]
+    out[0, cheb.size - 1] = y1s
+    out[1, cheb.size - 1] = y1v
+
+
+@_jit
+def dense(node: FloatArray, theta: float, out: FloatArray) -> None:
+    """Barycentric interpolation of the anchors at ``θ`` ∈ [0, 1]."""
+    num0 = 0.0
+    num1 = 0.0
+    den = 0.0
+    for j in range(cheb.size):
+        diff = theta - cheb[j]
+        if diff == 0.0:
+            out[0] = node[0, j]
+            out[1] = node[1, j]
+            return
+        w = cheb_w[j] / diff
+        num0 += w * node[0, j]
+        num1 += w * node[1, j]
+        den += w
+    out[0] = num0 / den
+    out[1] = num1 / den
+
+
+@_jit
+def event_values(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    allcols: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    sigma: float,
+    sd: float,
+    co: FloatArray,
+    out: FloatArray,
+    only: int,
+) -> None:
+    """Every event function at ``(σ, ṡ)`` (``only ≥ 0``: just that one); ``≤ 0`` is an
+    event.  Row slacks carry their round-off scale, as in ``curves._Events``."""
+    s = origin + sigma
+    columns(edges, coef, ndeg, clip(s, wlo, whi), allcols, co)
+    k = active_row
+    if order_ == 2:
+        sdd = (bound - co[m + k] * sd * sd - co[3 * m + k] * sd - co[2 * m + k]) / co[k]
+    else:
+        sdd = -co[4 * m + r + k] * sd * sd / co[4 * m + k]
+    first = 0 if only < 0 else only
+    last = kinds.size if only < 0 else only + 1
+    for i in range(first, last):
+        kind = kinds[i]
+        j = rows[i]
+        if kind == 0:
+            a = co[j]
+            b = co[m + j]
+            c = co[2 * m + j]
+            d = co[3 * m + j]
+            au = a * sdd
+            bv = b * sd * sd
+            dv = d * sd
+            val = au + bv + dv + c
+            bnd = 0.0
+            if math.isfinite(hi[j]):
+                bnd = abs(hi[j])
+            if math.isfinite(lo[j]) and abs(lo[j]) > bnd:
+                bnd = abs(lo[j])
+            nz = noise * (abs(au) + abs(bv) + abs(dv) + abs(c) + bnd)
+            if sides[i] > 0:
+                out[i] = hi[j] - val + nz
+            else:
+                out[i] = val - lo[j] + nz
+        elif kind == 1:
+            ev = co[4 * m + j] * sd
+            if sides[i] > 0:
+                bnd = ehi[j]
+                out[i] = bnd - ev + noise * (abs(ev) + abs(bnd))
+            else:
+                bnd = elo[j]
+                out[i] = ev - bnd + noise * (abs(ev) + abs(bnd))
+        elif kind == 2:
+            out[i] = sd
+        elif kind == 3:
+            out[i] = (s_limit - s) if direction > 0 else (s - s_limit)
+        else:
+            out[i] = (values[i] - s) if direction > 0 else (s - values[i])
+
+
+@_jit
+def event_at(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    allcols: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    node: FloatArray,
+    theta: float,
+    e: int,
+    co: FloatArray,
+    g: FloatArray,
+    st: FloatArray,
+) -> float:
+    """Event ``e`` on the continuous extension at ``θ`` (NaN → +inf: no information)."""
+    dense(node, theta, st)
+    event_values(
+        edges,
+        coef,
+        ndeg,
+        allcols,
+        m,
+        r,
+        lo,
+        hi,
+        elo,
+        ehi,
+        active_row,
+        order_,
+        bound,
+        origin,
+        wlo,
+        whi,
+        kinds,
+        rows,
+        sides,
+        values,
+        direction,
+        s_limit,
+        st[0],
+        st[1],
+        co,
+        g,
+        e,
+    )
+    v = g[e]
+    return inf if math.isnan(v) else v
+
+
+@_jit
+def step_scan(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    allcols: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    t: float,
+    ys: float,
+    yv: float,
+    h_try: float,
+    rtol: float,
+    atol0: float,
+    atol1: float,
+    max_step: float,
+    node: FloatArray,
+    result: FloatArray,
+) -> int:
+    """One accepted adaptive step from ``(t, σ, ṡ)`` with ``|h| = h_try`` first, its
+    continuous extension's anchors (``node``, ``(2, 17)``) and its earliest event.
+
+    ``result`` = (t₁, σ₁, ṡ₁, next |h|, θ of the event or NaN, event index or -1,
+    right-hand-side evaluations).  Returns 0, or 1 if the step size collapsed.
+    """
+    buf = np.empty(4)
+    kk = np.empty((tab_b.size, 2))
+    res = np.empty(4)
+    h = h_try
+    max_growth = 5.0
+    evals = 0
+    while True:
+        min_h = 16.0 * eps * max(abs(t), abs(h))
+        if not h >= min_h or h == 0.0:  # (NaN too; t = 0 gives min_h = 0)
+            result[0] = t
+            result[1] = ys
+            result[2] = yv
+            result[6] = evals
+            return 1
+        hs = direction * h
+        rk(
+            edges,
+            coef,
+            ndeg,
+            acols,
+            order_,
+            bound,
+            origin,
+            wlo,
+            whi,
+            ys,
+            yv,
+            hs,
+            res,
+            buf,
+            kk,
+        )
+        evals += tab_b.size
+        if not (
+            math.isfinite(res[0])
+            and math.isfinite(res[1])
+            and math.isfinite(res[2])
+            and math.isfinite(res[3])
+        ):
+            h *= 0.25
+            max_growth = 1.0
+            continue
+        sc0 = atol0 + rtol * max(abs(ys), abs(res[0]))
+        sc1 = atol1 + rtol * max(abs(yv), abs(res[1]))
+        err = math.sqrt(0.5 * ((res[2] / sc0) ** 2 + (res[3] / sc1) ** 2))
+        if err <= 1.0:
+            factor = max_growth if err == 0.0 else min(max_growth, 0.9 * err ** (-1.0 / order))
+            break
+        shrink = 0.9 * err ** (-1.0 / order)
+        h *= shrink if shrink > 0.2 else 0.2  # (NaN: 0.2, as Python's max)
+        max_growth = 1.0
+    y1s, y1v = res[0], res[1]
+    result[0] = t + hs
+    result[1] = y1s
+    result[2] = y1v
+    result[3] = min(h * factor, max_step)
+    rk_nodes(
+        edges,
+        coef,
+        ndeg,
+        acols,
+        order_,
+        bound,
+        origin,
+        wlo,
+        whi,
+        ys,
+        yv,
+        hs,
+        y1s,
+        y1v,
+        node,
+    )
+    evals += (cheb.size - 2) * tab_b.size
+    result[6] = evals
+    # -- the earliest event on the continuous extension ------------------------------
+    ne = kinds.size
+    npt = cheb.size
+    g = np.empty((ne, npt))
+    co = np.empty(allcols.size)
+    col = np.empty(ne)
+    for p in range(npt):
+        event_values(
+            edges,
+            coef,
+            ndeg,
+            allcols,
+            m,
+            r,
+            lo,
+            hi,
+            elo,
+            ehi,
+            active_row,
+            order_,
+            bound,
+            origin,
+            wlo,
+            whi,
+            kinds,
+            rows,
+            sides,
+            values,
+            direction,
+            s_limit,
+            node[0, p],
+            node[1, p],
+            co,
+            col,
+            -1,
+        )
+        for e in range(ne):
+            g[e, p] = col[e]
+    st = np.empty(2)
+    best_theta = inf
+    best_e = -1
+    for e in range(ne):
+        # at the start of a step a function at or just below zero is an event only if
+        # it keeps falling (a limit the piece has just left sits there and moves away)
+        skip0 = kinds[e] == 2 or not (g[e, 1] < g[e, 0])
+        for j in range(npt):
+            if not (g[e, j] <= 0.0):
+                continue
+            if j == 0 and skip0:
+                continue
+            if j == 0:
+                theta = 0.0
+            else:
+                a_th = cheb[j - 1]
+                b_th = cheb[j]
+                fa = event_at(
+                    edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi, active_row,
+                    order_, bound, origin, wlo, whi, kinds, rows, sides, values,
+                    direction, s_limit, node, a_th, e, co, col, st,
+                )  # fmt: skip
+                fb = event_at(
+                    edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi, active_row,
+                    order_, bound, origin, wlo, whi, kinds, rows, sides, values,
+                    direction, s_limit, node, b_th, e, co, col, st,
+                )  # fmt: skip
+                if math.isinf(fa) and fb <= 0.0:
+                    # undefined at the bracket's start: move it to where it is defined
+                    blo, bhi = a_th, b_th
+                    for _ in range(80):
+                        mid = 0.5 * (blo + bhi)
+                        fm = event_at(
+                            edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi,
+                            active_row, order_, bound, origin, wlo, whi, kinds, rows,
+                            sides, values, direction, s_limit, node, mid, e, co, col, st,
+                        )  # fmt: skip
+                        if math.isinf(fm):
+                            blo = mid
+                        else:
+                            bhi = mid
+                    a_th = bhi
+                    fa = event_at(
+                        edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi, active_row,
+                        order_, bound, origin, wlo, whi, kinds, rows, sides, values,
+                        direction, s_limit, node, a_th, e, co, col, st,
+                    )  # fmt: skip
+                if not fa > 0.0:
+                    theta = a_th
+                elif not fb <= 0.0:  # the node value was noise: no crossing here
+                    continue
+                else:
+                    # Brent's method (scipy's brentq), xtol = rtol = 4 ε
+                    xtol = 4.0 * eps
+                    rtl = 4.0 * eps
+                    xpre, xcur = a_th, b_th
+                    fpre, fcur = fa, fb
+                    xblk = 0.0
+                    fblk = 0.0
+                    spre = 0.0
+                    scur = 0.0
+                    theta = xcur
+                    if fcur == 0.0:
+                        theta = xcur
+                    else:
+                        for _ in range(100):
+                            if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+                                xblk = xpre
+                                fblk = fpre
+                                spre = xcur - xpre
+                                scur = spre
+                            if abs(fblk) < abs(fcur):
+                                xpre = xcur
+                                xcur = xblk
+                                xblk = xpre
+                                fpre = fcur
+                                fcur = fblk
+                                fblk = fpre
+                            delta = 0.5 * (xtol + rtl * abs(xcur))
+                            sbis = 0.5 * (xblk - xcur)
+                            if fcur == 0.0 or abs(sbis) < delta:
+                                break
+                            if abs(spre) > delta and abs(fcur) < abs(fpre):
+                                if xpre == xblk:
+                                    stry = -fcur * (xcur - xpre) / (fcur - fpre)
+                                else:
+                                    dpre = (fpre - fcur) / (xpre - xcur)
+                                    dblk = (fblk - fcur) / (xblk - xcur)
+                                    stry = (
+                                        -fcur
+                                        * (fblk * dblk - fpre * dpre)
+                                        / (dblk * dpre * (fblk - fpre))
+                                    )
+                                if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                                    spre = scur
+                                    scur = stry
+                                else:
+                                    spre = sbis
+                                    scur = sbis
+                            else:
+                                spre = sbis
+                                scur = sbis
+                            xpre = xcur
+                            fpre = fcur
+                            if abs(scur) > delta:
+                                xcur += scur
+                            else:
+                                xcur += delta if sbis > 0.0 else -delta
+                            fcur = event_at(
+                                edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi,
+                                active_row, order_, bound, origin, wlo, whi, kinds, rows,
+                                sides, values, direction, s_limit, node, xcur, e, co, col,
+                                st,
+                            )  # fmt: skip
+                        theta = xcur
+            if theta < best_theta:
+                best_theta = theta
+                best_e = e
+            break
+    result[4] = best_theta if best_e >= 0 else nan
+    result[5] = best_e
+    return 0
+
+
+@_jit
+def rk_start(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    t: float,
+    ys: float,
+    yv: float,
+    direction: int,
+    rtol: float,
+    atol0: float,
+    atol1: float,
+) -> float:
+    """Hairer–Nørsett–Wanner's starting step (NaN: the right-hand side is not finite)."""
+    buf = np.empty(4)
+    f0s = yv
+    f0v = accel(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, buf)
+    if not math.isfinite(f0v):
+        return nan
+    sc0 = atol0 + abs(ys) * rtol
+    sc1 = atol1 + abs(yv) * rtol
+    d0 = math.sqrt(0.5 * ((ys / sc0) ** 2 + (yv / sc1) ** 2))
+    d1 = math.sqrt(0.5 * ((f0s / sc0) ** 2 + (f0v / sc1) ** 2))
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    y1s = ys + h0 * direction * f0s
+    y1v = yv + h0 * direction * f0v
+    f1s = y1v
+    f1v = accel(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, y1s, y1v, buf)
+    d2 = math.sqrt(0.5 * (((f1s - f0s) / sc0) ** 2 + ((f1v - f0v) / sc1) ** 2)) / h0
+    if not math.isfinite(d2):
+        return h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
+    return min(100.0 * h0, h1)
+
+
+@_jit
+def rk_restep(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    ys: float,
+    yv: float,
+    h: float,
+    out: FloatArray,
+) -> None:
+    buf = np.empty(4)
+    kk = np.empty((tab_b.size, 2))
+    rk(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, h, out, buf, kk)
+
+
+@_jit
+def first_failure(qa: float, qb: float, qc: float) -> float:
+    """Smallest ``v > 0`` after which ``qa v² + qb v + qc`` (≥ 0 at v = 0) becomes negative;
+    0 where it is negative at 0; ``inf`` if never (as ``rows._first_failure``)."""
+    if qc < 0.0:
+        return 0.0
+    if not qc >= 0.0:
+        return inf
+    if qa == 0.0:
+        if qb < 0.0:
+            return -qc / qb
+        return inf
+    if math.isinf(qc):
+        return inf  # an infinite bound never fails
+    disc = qb * qb - 4.0 * qa * qc
+    if disc >= 0.0:
+        sq = math.sqrt(disc)
+        qq = -0.5 * (qb + (sq if qb >= 0.0 else -sq))
+        ra = qq / qa
+        rb = qc / qq if qq != 0.0 else 0.0
+        lo_r = min(ra, rb)
+        hi_r = max(ra, rb)
+        if qa > 0.0:
+            if lo_r > 0.0:
+                return lo_r
+            if hi_r > 0.0:
+                return 0.0
+            return inf
+        if qa < 0.0:
+            return max(hi_r, 0.0)
+        return inf
+    if qa < 0.0:
+        return 0.0
+    return inf
+
+
+@_jit
+def mvc_pairs(
+    a: FloatArray,
+    b: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    acc: FloatArray,
+    pair: IntArray,
+) -> None:
+    """The acceleration MVC at each point (rows of ``a`` … ``hi``, ``(N, m)``) and the pair of
+    rows (lower, upper candidate) that sets it: the closed form of ``rows.max_velocity``."""
+    count, m = a.shape
+    bl = np.empty(m)
+    bu = np.empty(m)
+    inv = np.empty(m)
+    pb = np.empty(m)
+    pd = np.empty(m)
+    pl = np.empty(m)
+    pu = np.empty(m)
+    for i in range(count):
+        for j in range(m):
+            aj = a[i, j]
+            if aj > 0.0:
+                bl[j] = lo[i, j]
+                bu[j] = hi[i, j]
+            else:
+                bl[j] = hi[i, j]
+                bu[j] = lo[i, j]
+            inv[j] = 1.0 / aj if aj != 0.0 else 0.0
+            pb[j] = -b[i, j] * inv[j]
+            pd[j] = -d[i, j] * inv[j]
+            pl[j] = (bl[j] - c[i, j]) * inv[j]
+            pu[j] = (bu[j] - c[i, j]) * inv[j]
+        best = inf
+        bj = 0
+        bk = 0
+        for j in range(m):
+            if a[i, j] == 0.0 or not math.isfinite(bl[j]):
+                continue
+            for k in range(m):
+                if a[i, k] == 0.0 or not math.isfinite(bu[k]):
+                    continue
+                f = first_failure(pb[k] - pb[j], pd[k] - pd[j], pu[k] - pl[j])
+                if f < best:
+                    best = f
+                    bj = j
+                    bk = k
+        # static rows (a = 0): lo ≤ b v² + d v + c ≤ hi directly
+        for j in range(m):
+            if a[i, j] != 0.0:
+                continue
+            f_hi = inf
+            f_lo = inf
+            if math.isfinite(hi[i, j]):
+                f_hi = first_failure(-b[i, j], -d[i, j], hi[i, j] - c[i, j])
+            if math.isfinite(lo[i, j]):
+                f_lo = first_failure(b[i, j], d[i, j], c[i, j] - lo[i, j])
+            f = min(f_hi, f_lo)
+            if f < best:
+                best = f
+                bj = j
+                bk = j
+        acc[i] = best
+        if math.isfinite(best):
+            pair[i, 0] = bj
+            pair[i, 1] = bk
+        else:
+            pair[i, 0] = -1
+            pair[i, 1] = -1
+
+
+@_jit
+def invert_one(node: FloatArray, t0: float, h: float, target: float, out: FloatArray) -> None:
+    """Time and velocity where ``σ(t) = target`` on a step's continuous extension (anchors
+    ``node``, ``σ`` monotone): safeguarded Newton iterations, as ``curves._invert``;
+    ``out = (t, ṡ)``."""
+    last = cheb.size - 1
+    sa = node[0, 0]
+    sb = node[0, last]
+    t1 = t0 + h
+    if sa == sb or target == sa:  # noqa: PLR1714 (numba)
+        out[0] = t0
+        out[1] = node[1, 0]
+        return
+    if target == sb:
+        out[0] = t1
+        out[1] = node[1, last]
+        return
+    st = np.empty(2)
+    span = abs(h)
+    t_low = t0 if sa < sb else t1
+    t_high = t1 if sa < sb else t0
+    t = t0 + (target - sa) / (sb - sa) * h
+    for _ in range(60):
+        dense(node, (t - t0) / h, st)
+        err = st[0] - target
+        if err < 0.0:
+            t_low = t
+        else:
+            t_high = t
+        newton = t - err / st[1]
+        if math.isfinite(newton) and (newton - t_low) * (newton - t_high) <= 0.0:
+            t_new = newton
+        else:
+            t_new = 0.5 * (t_low + t_high)
+        done = abs(t_new - t) <= 4.0 * eps * max(span, abs(t))
+        t = t_new
+        if done:
+            break
+    dense(node, (t - t0) / h, st)
+    out[0] = t
+    out[1] = st[1]
+
+
+@_jit
+def invert(
+    node: FloatArray, t0: float, h: float, targets: FloatArray, t_out: FloatArray, v_out: FloatArray
+) -> None:
+    """:func:`invert_one` for several targets within one step."""
+    res = np.empty(2)
+    for i in range(targets.size):
+        invert_one(node, t0, h, targets[i], res)
+        t_out[i] = res[0]
+        v_out[i] = res[1]
+
+
+@_jit
+def invert_steps(
+    nodes: FloatArray,
+    t0s: FloatArray,
+    hs: FloatArray,
+    index: IntArray,
+    targets: FloatArray,
+    t_out: FloatArray,
+    v_out: FloatArray,
+) -> None:
+    """:func:`invert_one` for targets each in its own step ``index[i]`` of a curve (anchors
+    ``nodes[k]``, start ``t0s[k]``, size ``hs[k]``)."""
+    res = np.empty(2)
+    for i in range(targets.size):
+        k = index[i]
+        invert_one(nodes[k], t0s[k], hs[k], targets[i], res)
+        t_out[i] = res[0]
+        v_out[i] = res[1]
+
+
+@dataclass
+class Kernel:
+    """The row coefficients of a :class:`~toptrack.limits.approximation.ChebyshevLimits` as
+    flat arrays for the compiled kernels: stretch ``edges``, Chebyshev coefficients
+    ``coef[stretch, j, column]`` (``ndeg`` of them per stretch; columns a, b, c, d of the
+    ``m`` second-order rows, then e, e′ of the ``r`` first-order rows) and the bounds."""
+
+    edges: FloatArray
+    coef: FloatArray
+    ndeg: IntArray
+    m: int
+    r: int
+    lo: FloatArray
+    hi: FloatArray
+    elo: FloatArray
+    ehi: FloatArray
+
+    @classmethod
+    def create(cls, limits: Any) -> Kernel | None:
+        """The kernel for ``limits``, or ``None`` where it does not apply (not a Chebyshev
+        representation, a stretch evaluated directly, or numba unavailable)."""
+        stretches = getattr(limits, "stretches", None)
+        if not stretches or any(st.coef is None for st in stretches):
+            return None
+        if not jit_enabled():
+            return None
+        m, r = int(limits.m), int(limits.r)
+        ncol = 4 * m + 2 * r
+        nmax = max(st.coef.shape[0] for st in stretches)
+        coef = np.zeros((len(stretches), nmax, ncol))
+        for k, st in enumerate(stretches):
+            coef[k, : st.coef.shape[0]] = st.coef
+        edges = np.array([st.lo for st in stretches] + [stretches[-1].hi], dtype=float)
+        ndeg = np.array([st.coef.shape[0] for st in stretches], dtype=np.int64)
+        return cls(
+            edges,
+            coef,
+            ndeg,
+            m,
+            r,
+            np.ascontiguousarray(limits.lo, dtype=float),
+            np.ascontiguousarray(limits.hi, dtype=float),
+            np.ascontiguousarray(limits.elo, dtype=float),
+            np.ascontiguousarray(limits.ehi, dtype=float),
+        )
+
+    def active_columns(self, row: int, order: int) -> IntArray:
+        """Columns the right-hand side needs: a, b, c, d of a second-order row, or e, e′."""
+        m, r = self.m, self.r
+        if order == 2:
+            return np.array([row, m + row, 2 * m + row, 3 * m + row], dtype=np.int64)
+        return np.array([4 * m + row, 4 * m + r + row], dtype=np.int64)
+
+    @property
+    def all_columns(self) -> IntArray:
+        return np.arange(4 * self.m + 2 * self.r, dtype=np.int64)
+
+
+class KernelStep(Step):
+    """An accepted step of :class:`KernelPiece`, with the continuous extension of
+    :class:`toptrack.integrate.rk.VernerStep` (re-steps at the Chebyshev–Lobatto points,
+    interpolated barycentrically); the anchors come from the kernel."""
+
+    def __init__(
+        self,
+        piece: KernelPiece,
+        t0: float,
+        h: float,
+        y0: FloatArray,
+        y1: FloatArray,
+        node: FloatArray | None,
+    ):
+        self.piece = piece
+        self.t0 = t0
+        self.t1 = t0 + h
+        self.y0 = y0
+        self.y1 = y1
+        self._nodes = node
+
+    def _node_values(self) -> FloatArray:
+        if self._nodes is None:
+            self._nodes = self.piece.nodes(self.y0, self.h, self.y1)
+        return self._nodes
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        return barycentric(self._node_values(), self.t0, self.h, t)
+
+    def truncate(self, t: float) -> KernelStep:
+        if t == self.t1:
+            return self
+        h = t - self.t0
+        return KernelStep(self.piece, self.t0, h, self.y0, self.piece.restep(self.y0, h), None)
+
+
+class KernelPiece:
+    """One piece of an extremal curve (one active row) integrated by the compiled kernels:
+    the same stepping, continuous extension and event scan as the numpy path of
+    :func:`toptrack.solver.curves.integrate_curve`, for the events ``kinds`` (rows,
+    velocity rows, stall, path end, breakpoint; crossings of other curves are scanned by
+    the caller on the returned step)."""
+
+    def __init__(
+        self,
+        kernel: Kernel,
+        row: int,
+        side: int,
+        order: int,
+        origin: float,
+        window: tuple[float, float] | None,
+        kinds: IntArray,
+        rows: IntArray,
+        sides: IntArray,
+        values: FloatArray,
+        direction: int,
+        s_limit: float,
+        rtol: float,
+        atol: FloatArray,
+    ):
+        self.k = kernel
+        self.row, self.order = row, order
+        self.acols = kernel.active_columns(row, order)
+        self.allcols = kernel.all_columns
+        if order == 2:
+            self.bound = float(kernel.hi[row] if side > 0 else kernel.lo[row])
+        else:
+            self.bound = 0.0
+        self.origin = origin
+        self.wlo, self.whi = window if window is not None else (-math.inf, math.inf)
+        self.kinds, self.rows, self.sides, self.values = kinds, rows, sides, values
+        self.direction = direction
+        self.s_limit = s_limit
+        self.rtol = float(rtol)
+        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (2,)).astype(float)
+        self.n_evals = 0
+        self._node = np.empty((2, _DENSE + 1))
+        self._result = np.empty(7)
+
+    def _rhs_args(
+        self,
+    ) -> tuple[FloatArray, FloatArray, IntArray, IntArray, int, float, float, float, float]:
+        k = self.k
+        return (
+            k.edges,
+            k.coef,
+            k.ndeg,
+            self.acols,
+            self.order,
+            self.bound,
+            self.origin,
+            self.wlo,
+            self.whi,
+        )
+
+    def first_step(self, t: float, y: FloatArray) -> float:
+        """The starting step size (NaN if the right-hand side is not finite at ``y``)."""
+        self.n_evals += 2
+        return float(
+            rk_start(
+                *self._rhs_args(),
+                t,
+                float(y[0]),
+                float(y[1]),
+                self.direction,
+                self.rtol,
+                float(self.atol[0]),
+                float(self.atol[1]),
+            )
+        )
+
+    def restep(self, y0: FloatArray, h: float) -> FloatArray:
+        out = np.empty(4)
+        rk_restep(*self._rhs_args(), float(y0[0]), float(y0[1]), h, out)
+        self.n_evals += _TAB_B.size
+        return out[:2].copy()
+
+    def nodes(self, y0: FloatArray, h: float, y1: FloatArray) -> FloatArray:
+        out = np.empty((2, _DENSE + 1))
+        rk_nodes(*self._rhs_args(), float(y0[0]), float(y0[1]), h, float(y1[0]), float(y1[1]), out)
+        self.n_evals += (_DENSE - 1) * _TAB_B.size
+        return out
+
+    def step(
+        self, t: float, y: FloatArray, h: float, max_step: float = math.inf
+    ) -> tuple[int, KernelStep | None, float, float, int]:
+        """One accepted step: ``(status, step, next |h|, θ of the earliest event or NaN,
+        its index or -1)``; status 1: the step size collapsed (``step`` is ``None``)."""
+        k = self.k
+        node = np.empty((2, _DENSE + 1))
+        res = self._result
+        status = step_scan(
+            k.edges,
+            k.coef,
+            k.ndeg,
+            self.acols,
+            self.allcols,
+            k.m,
+            k.r,
+            k.lo,
+            k.hi,
+            k.elo,
+            k.ehi,
+            self.row,
+            self.order,
+            self.bound,
+            self.origin,
+            self.wlo,
+            self.whi,
+            self.kinds,
+            self.rows,
+            self.sides,
+            self.values,
+            self.direction,
+            self.s_limit,
+            t,
+            float(y[0]),
+            float(y[1]),
+            h,
+            self.rtol,
+            float(self.atol[0]),
+            float(self.atol[1]),
+            max_step,
+            node,
+            res,
+        )
+        self.n_evals += int(res[6])
+        if status != 0:
+            return status, None, math.nan, math.nan, -1
+        y1 = np.array([res[1], res[2]])
+        step = KernelStep(self, t, float(res[0]) - t, y.copy(), y1, node)
+        return 0, step, float(res[3]), float(res[4]), int(res[5])

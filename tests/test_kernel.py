@@ -1,0 +1,160 @@
+"""The compiled inner loop (toptrack.solver.kernel) against the numpy code it replaces.
+
+Every expected value here comes from the pure-numpy implementation (``TOPTRACK_NO_JIT=1``),
+which the rest of the suite validated against closed forms and independent references before
+the kernel existed; the two share no arithmetic code (numba compiles its own copy of the
+Verner stepping, the Chebyshev evaluation — Clenshaw's recurrence there, cos(j arccos x)
+here — the event scan and Brent's method).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import toptrack
+from models import random_arm
+from toptrack.integrate.rk import IntegrationFailure, VernerStepper
+from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
+from toptrack.limits.base import Coefficients
+from toptrack.paper import paper_problem
+from toptrack.path.explicit import SplinePath
+from toptrack.solver import kernel, rows
+
+pytestmark = pytest.mark.skipif(not kernel.HAVE_NUMBA, reason="numba not installed")
+
+
+def _both(problem: toptrack.Problem, monkeypatch: pytest.MonkeyPatch) -> tuple[float, float]:
+    monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
+    fast = toptrack.solve(problem, verify=False)
+    monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    slow = toptrack.solve(problem, verify=False)
+    monkeypatch.delenv("TOPTRACK_NO_JIT")
+    assert fast.status == slow.status == "optimal", (fast.message, slow.message)
+    assert fast.duration is not None and slow.duration is not None
+    # the same switch structure
+    assert [(round(e[1], 6), e[2]) for e in fast.result.events] == [
+        (round(e[1], 6), e[2]) for e in slow.result.events
+    ]
+    return fast.duration, slow.duration
+
+
+@pytest.mark.parametrize("case", ["a", "b"])
+def test_paper_cases_same_time_compiled_and_numpy(
+    case: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    fast, slow = _both(paper_problem(case), monkeypatch)
+    assert fast == pytest.approx(slow, rel=1e-12)
+
+
+def test_velocity_and_acceleration_limits_pchip_cusps_same_time(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A random 2-DOF arm with gravity on a PCHIP path (knots where joints turn, q″ jumps)
+    under torque, velocity and acceleration limits: every kind of event, velocity-limit arcs
+    and singular points on knots included."""
+    system, lim = random_arm(2, 0)
+    wp = np.array([[0.0, 0.0], [0.6, -0.3], [0.2, 0.5], [0.9, 0.4], [0.5, 1.0]])
+    problem = toptrack.Problem(
+        system,
+        SplinePath(wp, interpolation="pchip"),
+        [
+            ForceLimit(lim["torque"]),
+            VelocityLimit(lim["velocity"]),
+            AccelerationLimit(lim["acceleration"]),
+        ],
+    )
+    fast, slow = _both(problem, monkeypatch)
+    assert fast == pytest.approx(slow, rel=1e-11)
+
+
+def _random_coefficients(rng: np.random.Generator, count: int, m: int) -> Coefficients:
+    a = rng.normal(size=(count, m))
+    a[rng.random((count, m)) < 0.15] = 0.0  # static rows
+    b, c, d = (rng.normal(size=(count, m)) for _ in range(3))
+    d[rng.random((count, m)) < 0.5] = 0.0
+    hi = np.abs(rng.normal(size=(count, m))) + 0.1
+    lo = -np.abs(rng.normal(size=(count, m))) - 0.1
+    hi[rng.random((count, m)) < 0.1] = np.inf  # one-sided rows
+    lo[rng.random((count, m)) < 0.1] = -np.inf
+    e = np.zeros((count, 0))
+    return Coefficients(a, b, c, d, lo, hi, e, e, e, e)
+
+
+def test_compiled_mvc_equals_the_numpy_closed_form(monkeypatch: pytest.MonkeyPatch) -> None:
+    rng = np.random.default_rng(3)
+    for m in (1, 2, 5, 12):
+        co = _random_coefficients(rng, 400, m)
+        fast = rows.max_velocity(co)
+        monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+        slow = rows.max_velocity(co)
+        monkeypatch.delenv("TOPTRACK_NO_JIT")
+        finite = np.isfinite(slow.acceleration)
+        assert np.array_equal(np.isfinite(fast.acceleration), finite)
+        np.testing.assert_allclose(fast.acceleration[finite], slow.acceleration[finite], rtol=1e-13)
+        assert np.array_equal(fast.pair, slow.pair)
+        assert np.count_nonzero(finite) > 50  # the comparison is not vacuous
+        assert np.any(slow.acceleration == 0.0)  # rows already violated at ṡ = 0 appear too
+
+
+@pytest.mark.parametrize("jit", [True, False])
+def test_static_row_with_a_one_sided_bound(jit: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A row with a = 0 and only a lower bound: ``b ṡ² + d ṡ + c ≥ lo`` fails at the smaller
+    root of ``b v² + d v + (c − lo)`` (here 0.2 v² − v + 0.1: (1 − √0.92)/0.4).  The numpy
+    closed form used to lose it: the infinite upper bound gave NaN, which hid the row."""
+    if not jit:
+        monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    one = np.ones((1, 1))
+    e = np.zeros((1, 0))
+    co = Coefficients(0 * one, 0.2 * one, -0.1 * one, -one, -0.2 * one, np.inf * one, e, e, e, e)
+    mv = rows.max_velocity(co)
+    assert mv.acceleration[0] == pytest.approx((1 - math.sqrt(0.92)) / 0.4, rel=1e-14)
+    assert mv.pair[0].tolist() == [0, 0]
+
+
+@pytest.mark.parametrize(
+    ("qa", "qb", "qc", "expected"),
+    [
+        (1.0, -3.0, 2.0, 1.0),  # (v − 1)(v − 2): negative after its smaller root
+        (-1.0, 0.0, 4.0, 2.0),  # 4 − v²
+        (0.0, -2.0, 3.0, 1.5),  # linear
+        (0.0, 2.0, 3.0, math.inf),
+        (1.0, 1.0, 1.0, math.inf),  # positive for v > 0
+        (1.0, 0.0, -1.0, 0.0),  # already negative at 0
+        (-1.0, 1.0, math.inf, math.inf),  # an infinite bound never fails
+    ],
+)
+def test_first_failure_closed_forms(qa: float, qb: float, qc: float, expected: float) -> None:
+    assert kernel.first_failure(qa, qb, qc) == pytest.approx(expected, rel=1e-15)
+
+
+def test_compiled_inversion_equals_newton_on_the_continuous_extension() -> None:
+    """Where a step of ``σ̈ = −σ`` (σ = sin t, monotone on the step) passes given σ: arcsin."""
+
+    def fun(t: object, y: np.ndarray) -> np.ndarray:
+        return np.vstack([y[1], -y[0]])
+
+    stepper = VernerStepper(fun, 0.0, [0.0, 1.0], 1.0, 1e-12, 1e-14, first_step=1.2)
+    step = stepper.step()
+    targets = np.linspace(0.0, float(step.y1[0]), 11)
+    t_out = np.empty(targets.size)
+    v_out = np.empty(targets.size)
+    kernel.invert(step._node_values(), step.t0, step.h, targets, t_out, v_out)
+    np.testing.assert_allclose(t_out, np.arcsin(targets), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(v_out, np.sqrt(1 - targets**2), rtol=1e-10)
+
+
+def test_step_size_collapse_at_time_zero_is_reported() -> None:
+    """A right-hand side finite only at the start: the step size shrinks to zero.  At t = 0
+    the collapse threshold 16 ε max(|t|, |h|) is itself zero; this used to loop forever."""
+
+    def fun(t: object, y: np.ndarray) -> np.ndarray:
+        out = np.vstack([y[1], np.ones_like(y[0])])
+        out[:, np.asarray(y[0]) != 0.0] = np.nan
+        return out
+
+    stepper = VernerStepper(fun, 0.0, [0.0, 1.0], 1.0, 1e-10, 1e-12, first_step=0.1)
+    with pytest.raises(IntegrationFailure, match="collapsed"):
+        stepper.step()
