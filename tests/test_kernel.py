@@ -55,7 +55,7 @@ def test_velocity_and_acceleration_limits_pchip_cusps_same_time(
     """A random 2-DOF arm with gravity on a PCHIP path (knots where joints turn, q″ jumps)
     under torque, velocity and acceleration limits: every kind of event, velocity-limit arcs
     and singular points on knots included."""
-    system, lim = random_arm(2, 0)
+    system, lim = random_arm(2, 1)  # (seed 0 takes the numpy path two minutes; same time)
     wp = np.array([[0.0, 0.0], [0.6, -0.3], [0.2, 0.5], [0.9, 0.4], [0.5, 1.0]])
     problem = toptrack.Problem(
         system,

@@ -312,9 +312,67 @@ class CurveSet:
 
     def __init__(self, curves: Sequence[Curve]):
         self.curves = list(curves)
+        self._pack: tuple[Any, ...] | bool | None = None
+
+    def _packed(self) -> tuple[Any, ...] | None:
+        """All curves' steps as flat arrays for
+        :func:`toptrack.solver.kernel.envelope_velocity`, or ``None`` (a curve whose steps
+        have no anchors, or no compiled kernels)."""
+        if self._pack is None:
+            self._pack = False
+            parts = []
+            for c in self.curves:
+                packed = c._packed() if c.steps() else None
+                if c.steps() and packed is None:
+                    return None
+                if packed is not None:
+                    parts.append((c, packed))
+            if not parts:
+                return None
+            origins, increasing, keys, key_off, step_off, spans, slacks = (
+                [],
+                [],
+                [],
+                [0],
+                [0],
+                [],
+                [],
+            )
+            for c, (_, _, _) in parts:
+                bounds = c._lookup()[1]
+                inc = bool(bounds[-1] >= bounds[0])
+                k = bounds if inc else bounds[::-1]
+                origins.append(c.origin)
+                increasing.append(int(inc))
+                keys.append(k)
+                key_off.append(key_off[-1] + k.size)
+                step_off.append(step_off[-1] + k.size - 1)
+                spans.append(c.s_range())
+                slacks.append(64 * _EPS * (abs(c.origin) + float(np.max(np.abs(k)))))
+            self._pack = (
+                np.array(origins, dtype=float),
+                np.array(increasing, dtype=np.int64),
+                np.array(key_off, dtype=np.int64),
+                np.ascontiguousarray(np.concatenate(keys), dtype=float),
+                np.array(step_off, dtype=np.int64),
+                np.ascontiguousarray(np.concatenate([p[0] for _, p in parts])),
+                np.concatenate([p[1] for _, p in parts]),
+                np.concatenate([p[2] for _, p in parts]),
+                np.array(spans, dtype=float).reshape(-1, 2),
+                np.array(slacks, dtype=float),
+            )
+        return self._pack if isinstance(self._pack, tuple) else None
 
     def velocity_at(self, s: ArrayLike) -> FloatArray:
         ss = np.atleast_1d(np.asarray(s, dtype=float))
+        packed = self._packed()
+        if packed is not None:
+            from .kernel import envelope_velocity
+
+            out = np.empty(ss.shape)
+            compiled: Any = envelope_velocity
+            compiled(np.ascontiguousarray(ss.ravel()), *packed, out.reshape(-1))
+            return out
         out = np.full(ss.shape, np.nan)
         for curve in self.curves:
             lo, hi = curve.s_range()
@@ -764,8 +822,12 @@ class _MeetEvents(_Events):
         self.__dict__.update(ev.__dict__)
         self.index = next(i for i, sp in enumerate(ev.specs) if sp.kind == "meet")
         self.specs = [ev.specs[self.index]]
-        self.rows = self.vrows = np.zeros(0, dtype=int)
-        self.sides = self.vsides = np.zeros(0, dtype=int)
+
+    def values(self, y: FloatArray) -> FloatArray:
+        assert self.meet is not None
+        s, sd = self.rhs.origin + y[0], y[1]
+        other = self.meet.velocity_at(s)
+        return np.where(np.isnan(other), np.inf, other - sd)[None, :]
 
 
 class _KernelStepper(_PieceStepper):

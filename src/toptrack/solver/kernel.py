@@ -43,6 +43,7 @@ __all__ = [
     "Kernel",
     "KernelPiece",
     "KernelStep",
+    "envelope_velocity",
     "first_failure",
     "invert",
     "invert_one",
@@ -138,6 +139,18 @@ def columns(
         return
     n = ndeg[k]
     x2 = 2.0 * x
+    ncol = coef.shape[2]
+    if cols.size == ncol:  # every column: the recurrence over contiguous rows of coef
+        c1 = np.zeros(ncol)
+        c2 = np.zeros(ncol)
+        for j in range(n - 1, 0, -1):
+            for i in range(ncol):
+                tmp = x2 * c1[i] - c2[i] + coef[k, j, i]
+                c2[i] = c1[i]
+                c1[i] = tmp
+        for i in range(ncol):
+            out[i] = x * c1[i] - c2[i] + coef[k, 0, i]
+        return
     for i in range(cols.size):
         col = cols[i]
         b1 = 0.0
@@ -967,6 +980,61 @@ def invert_steps(
         invert_one(nodes[k], t0s[k], hs[k], targets[i], res)
         t_out[i] = res[0]
         v_out[i] = res[1]
+
+
+@_jit
+def envelope_velocity(
+    s: FloatArray,
+    origins: FloatArray,
+    increasing: IntArray,
+    key_off: IntArray,
+    keys: FloatArray,
+    step_off: IntArray,
+    nodes: FloatArray,
+    t0s: FloatArray,
+    hs: FloatArray,
+    spans: FloatArray,
+    slacks: FloatArray,
+    out: FloatArray,
+) -> None:
+    """The lowest ``ṡ`` of several curves at each ``s`` (NaN where none reaches), as
+    ``CurveSet.velocity_at`` over ``Curve.locate``: curve ``c`` has step boundaries
+    ``keys[key_off[c]:key_off[c+1]]`` (σ, ascending), steps ``step_off[c] …`` (anchors,
+    starts, sizes), its ``s`` range ``spans[c]`` and its end tolerance ``slacks[c]``."""
+    res = np.empty(2)
+    for p in range(s.size):
+        best = nan
+        for c in range(origins.size):
+            lo = spans[c, 0]
+            hi = spans[c, 1]
+            if not (s[p] >= lo - 64.0 * eps * abs(lo) and s[p] <= hi + 64.0 * eps * abs(hi)):
+                continue
+            k0 = key_off[c]
+            k1 = key_off[c + 1] - 1
+            sigma = s[p] - origins[c]
+            if sigma < keys[k0] and sigma >= keys[k0] - slacks[c]:
+                sigma = keys[k0]
+            if sigma > keys[k1] and sigma <= keys[k1] + slacks[c]:
+                sigma = keys[k1]
+            if not (keys[k0] <= sigma <= keys[k1]):
+                continue
+            n = k1 - k0  # steps
+            lo_i, hi_i = k0, k1 + 1  # largest i with keys[i] <= sigma (side="right" − 1)
+            while hi_i - lo_i > 1:
+                mid = (lo_i + hi_i) // 2
+                if keys[mid] <= sigma:
+                    lo_i = mid
+                else:
+                    hi_i = mid
+            idx = min(max(lo_i - k0, 0), n - 1)
+            if increasing[c] == 0:
+                idx = n - 1 - idx
+            k = step_off[c] + idx
+            invert_one(nodes[k], t0s[k], hs[k], sigma, res)
+            v = res[1]
+            if math.isnan(best) or (not math.isnan(v) and v < best):
+                best = v
+        out[p] = best
 
 
 @dataclass

@@ -394,18 +394,21 @@ def _envelope(
             keep.append(float(x))
     keep[-1] = float(s_end)
     pts = np.asarray(keep)
-    best: list[int] = []
-    for a, b in itertools.pairwise(pts):
-        mid = 0.5 * (a + b)
-        values = [
-            (float(c.velocity_at(np.array([mid]))[0]), i)
-            for i, (c, (lo, hi)) in enumerate(zip(curves, spans, strict=True))
-            if lo - slack <= a and b <= hi + slack and hi > lo
-        ]
-        values = [(v, i) for v, i in values if math.isfinite(v)]
-        if not values:
-            return [], (float(a), float(b))
-        best.append(min(values)[1])
+    # every curve at every interval's midpoint (one vectorized inversion per curve); the
+    # lowest covering curve wins, the first one on ties
+    a_pts, b_pts = pts[:-1], pts[1:]
+    mids = 0.5 * (a_pts + b_pts)
+    table = np.full((len(curves), mids.size), np.inf)
+    for i, (c, (lo, hi)) in enumerate(zip(curves, spans, strict=True)):
+        cover = (lo - slack <= a_pts) & (b_pts <= hi + slack) & (hi > lo)
+        if np.any(cover):
+            v = c.velocity_at(mids[cover])
+            table[i, cover] = np.where(np.isfinite(v), v, np.inf)
+    gaps = np.nonzero(np.all(np.isinf(table), axis=0))[0]
+    if gaps.size:
+        k = int(gaps[0])
+        return [], (float(a_pts[k]), float(b_pts[k]))
+    best: list[int] = [int(i) for i in np.argmin(table, axis=0)]
     pieces: list[tuple[int, float, float]] = []
     start = float(pts[0])
     for i in range(len(best)):
