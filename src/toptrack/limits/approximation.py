@@ -90,11 +90,14 @@ class ChebyshevLimits(ProjectedLimits):
         # the same field and kind of limit (same units) over the whole path, plus round-off of
         # that — a column that is round-off everywhere (a joint that does not move) must not
         # block convergence
-        probe = np.abs(self._columns(exact.evaluate(np.linspace(s0, s1, 65)[1:-1])))
+        co, dq = exact.evaluate_with_tangent(np.linspace(s0, s1, 65)[1:-1])
+        probe = np.abs(np.concatenate([self._columns(co), dq], axis=1))
         with np.errstate(invalid="ignore"):
             size = np.nan_to_num(np.nanmax(probe, axis=0))
         groups = [(f, k) for f in _FIELDS2 for k in exact.kinds]
         groups += [(f, k) for f in _FIELDS1 for k in exact.vkinds]
+        self.n_rows = len(groups)  # columns of the rows; then q′ (for find_cusps)
+        groups += [("q'", "path")] * dq.shape[1]
         group_size = {g: 0.0 for g in groups}
         for g, v in zip(groups, size, strict=True):
             group_size[g] = max(group_size[g], float(v))
@@ -119,7 +122,8 @@ class ChebyshevLimits(ProjectedLimits):
             x = _cheb_points(n)
             s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
             try:
-                values = self._columns(self.exact.evaluate(s))
+                co, dq = self.exact.evaluate_with_tangent(s)
+                values = np.concatenate([self._columns(co), dq], axis=1)
             except (ValueError, np.linalg.LinAlgError, FloatingPointError):
                 values = np.full((n, 1), np.nan)
             if not np.all(np.isfinite(values)):
@@ -145,11 +149,10 @@ class ChebyshevLimits(ProjectedLimits):
             self.stretches.append(_Stretch(lo, hi, None))
 
     # -- evaluation ---------------------------------------------------------------------
-    def evaluate(self, s: ArrayLike) -> Coefficients:
-        """Row coefficients at ``s`` (``(N,)``), as :meth:`ProjectedLimits.evaluate`."""
+    def _interpolate(self, s: ArrayLike, *, tangent: bool) -> FloatArray:
+        """The row columns (``tangent=False``) or the q′ columns at ``s``."""
         ss = np.atleast_1d(np.asarray(s, dtype=float))
-        ex = self.exact
-        m, r = ex.m, ex.r
+        cols = slice(self.n_rows, None) if tangent else slice(0, self.n_rows)
         count = ss.size
         idx = np.searchsorted(self._edges, ss, side="right") - 1
         # the last stretch includes s_end; outside the path (or NaN): direct evaluation
@@ -159,22 +162,38 @@ class ChebyshevLimits(ProjectedLimits):
         st = self.stretches[k0] if 0 <= k0 <= last else None
         if st is not None and st.coef is not None and bool(np.all(idx == k0)):
             # the common case: every point on one stretch
-            out = _chebyshev_sum(st.coef, (2.0 * ss - (st.lo + st.hi)) / (st.hi - st.lo))
-        else:
-            out = np.empty((count, 4 * m + 2 * r))
-            inside = (idx >= 0) & (idx <= last) & (ss <= self._edges[-1])
-            direct = ~inside
-            for k in np.unique(idx[inside]):
-                st = self.stretches[int(k)]
-                mask = inside & (idx == k)
-                if st.coef is None:
-                    direct |= mask
-                    continue
-                x = (2.0 * ss[mask] - (st.lo + st.hi)) / (st.hi - st.lo)
-                out[mask] = _chebyshev_sum(st.coef, x)
-            if np.any(direct):
-                self.direct_points += int(np.count_nonzero(direct))
-                out[direct] = self._columns(ex.evaluate(ss[direct]))
+            x = (2.0 * ss - (st.lo + st.hi)) / (st.hi - st.lo)
+            return _chebyshev_sum(st.coef[:, cols], x)
+        width = (self.n_rows if not tangent else self.exact.system.n) if count else 0
+        out = np.empty((count, width))
+        inside = (idx >= 0) & (idx <= last) & (ss <= self._edges[-1])
+        direct = ~inside
+        for k in np.unique(idx[inside]):
+            st = self.stretches[int(k)]
+            mask = inside & (idx == k)
+            if st.coef is None:
+                direct |= mask
+                continue
+            x = (2.0 * ss[mask] - (st.lo + st.hi)) / (st.hi - st.lo)
+            out[mask] = _chebyshev_sum(st.coef[:, cols], x)
+        if np.any(direct):
+            self.direct_points += int(np.count_nonzero(direct))
+            co, dq = self.exact.evaluate_with_tangent(ss[direct])
+            out[direct] = dq if tangent else self._columns(co)
+        return out
+
+    def tangent(self, s: ArrayLike) -> FloatArray:
+        """The path's tangent ``q′`` at ``s`` (``(N, n)``) from the same interpolants (direct
+        where a stretch is evaluated directly, or off the path)."""
+        return self._interpolate(s, tangent=True)
+
+    def evaluate(self, s: ArrayLike) -> Coefficients:
+        """Row coefficients at ``s`` (``(N,)``), as :meth:`ProjectedLimits.evaluate`."""
+        ss = np.atleast_1d(np.asarray(s, dtype=float))
+        ex = self.exact
+        m, r = ex.m, ex.r
+        count = ss.size
+        out = self._interpolate(ss, tangent=False)
         bounds = self._bounds.get(count)
         if bounds is None:
             bounds = (

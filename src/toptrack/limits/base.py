@@ -169,9 +169,17 @@ class ProjectedLimits:
 
     def evaluate(self, s: ArrayLike) -> Coefficients:
         """Row coefficients at path parameters ``s`` (``(N,)``)."""
+        return self.evaluate_with_tangent(s)[0]
+
+    def evaluate_with_tangent(self, s: ArrayLike) -> tuple[Coefficients, FloatArray]:
+        """Row coefficients at ``s`` and the path's tangent ``q′(s)`` (``(N, n)``) that went
+        into them."""
         ss = np.atleast_1d(np.asarray(s, dtype=float))
-        count = len(ss)
         q, dq, ddq = self.path.evaluate(ss)
+        return self._coefficients(q, dq, ddq), dq
+
+    def _coefficients(self, q: FloatArray, dq: FloatArray, ddq: FloatArray) -> Coefficients:
+        count = len(q)
         parts = [lim.coefficients(self.system, q, dq, ddq) for lim in self.second]
         if parts:
             a, b, c, d = (

@@ -39,6 +39,7 @@ __all__ = [
     "CurveEvent",
     "CurveSet",
     "Piece",
+    "compiled_kernel",
     "initial_active",
     "integrate_curve",
     "safe_evaluate",
@@ -704,7 +705,7 @@ def integrate_curve(
     active, reason = initial_active(limits, origin, float(y[1]), mode, direction)
     if active is None:
         return finish("infeasible", t, y, reason)
-    kernel = _kernel(limits) if method == "verner98" else None
+    kernel = compiled_kernel(limits) if method == "verner98" else None
     zero_pieces = 0
     knot: float | None = None  # the breakpoint the curve sits on (origin + σ may round off it)
     while True:
@@ -915,8 +916,9 @@ class _KernelStepper(_PieceStepper):
         return step, hit
 
 
-def _kernel(limits: ProjectedLimits) -> Any:
-    """The compiled kernel of ``limits`` (built once per object), or ``None``."""
+def compiled_kernel(limits: ProjectedLimits) -> Any:
+    """The compiled kernel of ``limits`` (a :class:`toptrack.solver.kernel.Kernel`, built once
+    per object), or ``None``."""
     cached = limits.__dict__.get("_kernel", False)
     if cached is False:
         from .kernel import Kernel

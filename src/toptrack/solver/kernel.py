@@ -50,6 +50,7 @@ __all__ = [
     "invert_steps",
     "jit_enabled",
     "mvc_pairs",
+    "profile_points",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -983,6 +984,75 @@ def invert_steps(
 
 
 @_jit
+def profile_points(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    s: FloatArray,
+    acc: FloatArray,
+    pair: IntArray,
+    vel: FloatArray,
+    vrow: IntArray,
+) -> None:
+    """The MVC at each ``s`` from the interpolants: its acceleration part and the pair of rows
+    that sets it (:func:`mvc_pairs`), and the velocity-limit curve with its row (as
+    ``rows.max_velocity``; -1 where unbounded)."""
+    ncol = coef.shape[2]
+    allcols = np.arange(ncol)
+    co = np.empty(ncol)
+    a = np.empty((1, m))
+    b = np.empty((1, m))
+    c = np.empty((1, m))
+    d = np.empty((1, m))
+    lo2 = np.empty((1, m))
+    hi2 = np.empty((1, m))
+    one = np.empty(1)
+    one_pair = np.empty((1, 2), dtype=np.int64)
+    for j in range(m):
+        lo2[0, j] = lo[j]
+        hi2[0, j] = hi[j]
+    for p in range(s.size):
+        columns(edges, coef, ndeg, s[p], allcols, co)
+        for j in range(m):
+            a[0, j] = co[j]
+            b[0, j] = co[m + j]
+            c[0, j] = co[2 * m + j]
+            d[0, j] = co[3 * m + j]
+        if m > 0:
+            mvc_pairs(a, b, c, d, lo2, hi2, one, one_pair)
+            acc[p] = one[0]
+            pair[p, 0] = one_pair[0, 0]
+            pair[p, 1] = one_pair[0, 1]
+        else:
+            acc[p] = inf
+            pair[p, 0] = -1
+            pair[p, 1] = -1
+        best = inf
+        row = 0
+        for j in range(r):
+            e = co[4 * m + j]
+            if e > 0.0:
+                cap = ehi[j] / e
+            elif e < 0.0:
+                cap = elo[j] / e
+            else:
+                cap = inf
+            if math.isnan(cap):
+                cap = inf
+            if cap < best:
+                best = cap
+                row = j
+        vel[p] = best
+        vrow[p] = row if math.isfinite(best) else -1
+
+
+@_jit
 def envelope_velocity(
     s: FloatArray,
     origins: FloatArray,
@@ -1068,7 +1138,7 @@ class Kernel:
         nmax = max(st.coef.shape[0] for st in stretches)
         coef = np.zeros((len(stretches), nmax, ncol))
         for k, st in enumerate(stretches):
-            coef[k, : st.coef.shape[0]] = st.coef
+            coef[k, : st.coef.shape[0]] = st.coef[:, :ncol]  # (then q′ columns)
         edges = np.array([st.lo for st in stretches] + [stretches[-1].hi], dtype=float)
         ndeg = np.array([st.coef.shape[0] for st in stretches], dtype=np.int64)
         return cls(

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..limits.base import Coefficients, ProjectedLimits
-from .curves import safe_evaluate
+from .curves import compiled_kernel, safe_evaluate
 from .rows import acceleration_bounds, max_velocity
 
 __all__ = [
@@ -72,6 +72,26 @@ class _Profile:
 
 def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
     """The MVC (acceleration and velocity parts) at the parameters ``s``."""
+    kernel = compiled_kernel(limits)
+    ss = np.atleast_1d(np.asarray(s, dtype=float))
+    if (
+        kernel is not None
+        and ss.size
+        and kernel.edges[0] <= ss.min() <= ss.max() <= kernel.edges[-1]
+    ):
+        from .kernel import profile_points
+
+        count = ss.size
+        acc = np.empty(count)
+        vel = np.empty(count)
+        pair = np.empty((count, 2), dtype=np.int64)
+        vrow = np.empty(count, dtype=np.int64)
+        k = kernel
+        profile_points(
+            k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, ss, acc, pair, vel, vrow
+        )
+        if np.all(np.isfinite(acc) | np.isinf(acc)):  # (NaN: let the direct path decide)
+            return _Profile(ss, acc, vel, pair, vrow)
     co = safe_evaluate(limits, s)
     mv = max_velocity(co)
     return _Profile(s, mv.acceleration, mv.velocity, mv.pair, mv.velocity_row)
@@ -324,9 +344,26 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     length = s_end - s_start
     grid = np.unique(np.concatenate([np.linspace(s_start, s_end, 1001), limits.breakpoints]))
     grid = grid[(grid >= s_start) & (grid <= s_end)]
-    dq = limits.path.evaluate(grid)[1]
+    direct: Callable[[FloatArray], FloatArray] = lambda x: limits.path.evaluate(x)[1]  # noqa: E731
+    # the solver's interpolants of q′ where it has them (exact to round-off; an implicit path
+    # costs a Newton projection per direct evaluation); on the breakpoints, where PCHIP puts
+    # q′_j = 0 exactly, and for the final test of each candidate: the path itself
+    fitted = getattr(limits, "tangent", None)
+
+    def dq_of(x: FloatArray) -> FloatArray:
+        if fitted is None:
+            return direct(x)
+        out: FloatArray = fitted(x)
+        on_bp = np.isin(x, limits.breakpoints)
+        if np.any(on_bp):
+            out[on_bp] = direct(x[on_bp])
+        return out
+
+    dq = dq_of(grid)
     scale = np.max(np.abs(dq), axis=0)
-    moving = np.nonzero(scale > 0)[0]
+    # a coordinate whose q′ is round-off next to the others' does not move (its sign changes
+    # are noise)
+    moving = np.nonzero(scale > 1e-12 * float(np.max(scale, initial=0.0)))[0]
     if moving.size == 0:
         return []
     candidates: list[float] = []
@@ -337,7 +374,7 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
             candidates.append(
                 float(
                     brentq(
-                        lambda x, j=j: float(limits.path.evaluate(np.array([x]))[1][0, j]),
+                        lambda x, j=j: float(dq_of(np.array([x]))[0, j]),
                         grid[i],
                         grid[i + 1],
                         xtol=4 * _EPS * max(abs(grid[i]), length),
