@@ -158,3 +158,36 @@ def test_step_size_collapse_at_time_zero_is_reported() -> None:
     stepper = VernerStepper(fun, 0.0, [0.0, 1.0], 1.0, 1e-10, 1e-12, first_step=0.1)
     with pytest.raises(IntegrationFailure, match="collapsed"):
         stepper.step()
+
+
+def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The switch-point search's MVC sampling (acceleration part, velocity part and the rows
+    that set them) from the compiled kernel and from numpy, on a path with knots."""
+    from toptrack.limits.approximation import ChebyshevLimits
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.switch_points import boundary_profile
+
+    system, lim = random_arm(3, 2)
+    wp = np.array([[0.0, 0.0, 0.0], [0.6, -0.3, 0.2], [0.2, 0.5, 0.9], [0.9, 0.4, 0.3]])
+    path = SplinePath(wp)
+    limits = ChebyshevLimits(
+        ProjectedLimits(
+            system,
+            path,
+            [
+                ForceLimit(lim["torque"]),
+                VelocityLimit(lim["velocity"]),
+                AccelerationLimit(lim["acceleration"]),
+            ],
+        )
+    )
+    s = np.linspace(path.s_start, path.s_end, 2001)
+    fast = boundary_profile(limits, s)
+    monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    limits.__dict__.pop("_kernel", None)
+    slow = boundary_profile(limits, s)
+    np.testing.assert_allclose(fast.mvc_acc, slow.mvc_acc, rtol=1e-12)
+    np.testing.assert_allclose(fast.vlc, slow.vlc, rtol=1e-12)
+    assert np.mean(np.all(fast.pair == slow.pair, axis=1)) > 0.999  # (ties at round-off)
+    assert np.array_equal(fast.vrow, slow.vrow)
+    assert np.any(fast.mvc_acc < fast.vlc) and np.any(fast.mvc_acc > fast.vlc)  # both parts

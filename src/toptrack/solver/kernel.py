@@ -50,6 +50,7 @@ __all__ = [
     "invert_steps",
     "jit_enabled",
     "mvc_pairs",
+    "mvc_point",
     "profile_points",
 ]
 
@@ -836,6 +837,68 @@ def first_failure(qa: float, qb: float, qc: float) -> float:
 
 
 @_jit
+def mvc_point(
+    a: FloatArray,
+    b: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    i: int,
+    work: FloatArray,
+) -> tuple[float, int, int]:
+    """The acceleration MVC at point ``i`` of the rows ``a`` … ``hi`` (``(N, m)``) and the pair
+    of rows (lower, upper candidate) that sets it; ``work`` is ``(7, m)`` scratch."""
+    m = a.shape[1]
+    bl, bu, inv, pb, pd, pl, pu = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
+    for j in range(m):
+        aj = a[i, j]
+        if aj > 0.0:
+            bl[j] = lo[i, j]
+            bu[j] = hi[i, j]
+        else:
+            bl[j] = hi[i, j]
+            bu[j] = lo[i, j]
+        inv[j] = 1.0 / aj if aj != 0.0 else 0.0
+        pb[j] = -b[i, j] * inv[j]
+        pd[j] = -d[i, j] * inv[j]
+        pl[j] = (bl[j] - c[i, j]) * inv[j]
+        pu[j] = (bu[j] - c[i, j]) * inv[j]
+    best = inf
+    bj = 0
+    bk = 0
+    for j in range(m):
+        if a[i, j] == 0.0 or not math.isfinite(bl[j]):
+            continue
+        for k in range(m):
+            if a[i, k] == 0.0 or not math.isfinite(bu[k]):
+                continue
+            f = first_failure(pb[k] - pb[j], pd[k] - pd[j], pu[k] - pl[j])
+            if f < best:
+                best = f
+                bj = j
+                bk = k
+    # static rows (a = 0): lo ≤ b v² + d v + c ≤ hi directly
+    for j in range(m):
+        if a[i, j] != 0.0:
+            continue
+        f_hi = inf
+        f_lo = inf
+        if math.isfinite(hi[i, j]):
+            f_hi = first_failure(-b[i, j], -d[i, j], hi[i, j] - c[i, j])
+        if math.isfinite(lo[i, j]):
+            f_lo = first_failure(b[i, j], d[i, j], c[i, j] - lo[i, j])
+        f = min(f_hi, f_lo)
+        if f < best:
+            best = f
+            bj = j
+            bk = j
+    if not math.isfinite(best):
+        return best, -1, -1
+    return best, bj, bk
+
+
+@_jit
 def mvc_pairs(
     a: FloatArray,
     b: FloatArray,
@@ -848,64 +911,12 @@ def mvc_pairs(
 ) -> None:
     """The acceleration MVC at each point (rows of ``a`` … ``hi``, ``(N, m)``) and the pair of
     rows (lower, upper candidate) that sets it: the closed form of ``rows.max_velocity``."""
-    count, m = a.shape
-    bl = np.empty(m)
-    bu = np.empty(m)
-    inv = np.empty(m)
-    pb = np.empty(m)
-    pd = np.empty(m)
-    pl = np.empty(m)
-    pu = np.empty(m)
-    for i in range(count):
-        for j in range(m):
-            aj = a[i, j]
-            if aj > 0.0:
-                bl[j] = lo[i, j]
-                bu[j] = hi[i, j]
-            else:
-                bl[j] = hi[i, j]
-                bu[j] = lo[i, j]
-            inv[j] = 1.0 / aj if aj != 0.0 else 0.0
-            pb[j] = -b[i, j] * inv[j]
-            pd[j] = -d[i, j] * inv[j]
-            pl[j] = (bl[j] - c[i, j]) * inv[j]
-            pu[j] = (bu[j] - c[i, j]) * inv[j]
-        best = inf
-        bj = 0
-        bk = 0
-        for j in range(m):
-            if a[i, j] == 0.0 or not math.isfinite(bl[j]):
-                continue
-            for k in range(m):
-                if a[i, k] == 0.0 or not math.isfinite(bu[k]):
-                    continue
-                f = first_failure(pb[k] - pb[j], pd[k] - pd[j], pu[k] - pl[j])
-                if f < best:
-                    best = f
-                    bj = j
-                    bk = k
-        # static rows (a = 0): lo ≤ b v² + d v + c ≤ hi directly
-        for j in range(m):
-            if a[i, j] != 0.0:
-                continue
-            f_hi = inf
-            f_lo = inf
-            if math.isfinite(hi[i, j]):
-                f_hi = first_failure(-b[i, j], -d[i, j], hi[i, j] - c[i, j])
-            if math.isfinite(lo[i, j]):
-                f_lo = first_failure(b[i, j], d[i, j], c[i, j] - lo[i, j])
-            f = min(f_hi, f_lo)
-            if f < best:
-                best = f
-                bj = j
-                bk = j
+    work = np.empty((7, a.shape[1]))
+    for i in range(a.shape[0]):
+        best, bj, bk = mvc_point(a, b, c, d, lo, hi, i, work)
         acc[i] = best
-        if math.isfinite(best):
-            pair[i, 0] = bj
-            pair[i, 1] = bk
-        else:
-            pair[i, 0] = -1
-            pair[i, 1] = -1
+        pair[i, 0] = bj
+        pair[i, 1] = bk
 
 
 @_jit
@@ -1012,8 +1023,7 @@ def profile_points(
     d = np.empty((1, m))
     lo2 = np.empty((1, m))
     hi2 = np.empty((1, m))
-    one = np.empty(1)
-    one_pair = np.empty((1, 2), dtype=np.int64)
+    work = np.empty((7, m))
     for j in range(m):
         lo2[0, j] = lo[j]
         hi2[0, j] = hi[j]
@@ -1025,10 +1035,10 @@ def profile_points(
             c[0, j] = co[2 * m + j]
             d[0, j] = co[3 * m + j]
         if m > 0:
-            mvc_pairs(a, b, c, d, lo2, hi2, one, one_pair)
-            acc[p] = one[0]
-            pair[p, 0] = one_pair[0, 0]
-            pair[p, 1] = one_pair[0, 1]
+            best, bj, bk = mvc_point(a, b, c, d, lo2, hi2, 0, work)
+            acc[p] = best
+            pair[p, 0] = bj
+            pair[p, 1] = bk
         else:
             acc[p] = inf
             pair[p, 0] = -1
