@@ -191,3 +191,28 @@ def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPat
     assert np.mean(np.all(fast.pair == slow.pair, axis=1)) > 0.999  # (ties at round-off)
     assert np.array_equal(fast.vrow, slow.vrow)
     assert np.any(fast.mvc_acc < fast.vlc) and np.any(fast.mvc_acc > fast.vlc)  # both parts
+
+
+def test_a_round_off_sign_change_in_the_switch_point_search_is_not_a_crash() -> None:
+    """A random 6-DOF arm on a PCHIP path (found by a sweep of 32 random problems comparing the
+    compiled and numpy paths): a row's inertia a_k changed sign between two samples of the
+    vectorized grid, but evaluated one point at a time its value at round-off had the other
+    sign, and Brent's method raised instead of returning that end.  Both paths now agree."""
+    from models import random_waypoints
+    from toptrack.solver.switch_points import _root
+
+    assert _root(lambda x: x * x + 1e-30, -1e-3, 2.0, 1e-15) == -1e-3  # no sign change
+    assert _root(lambda x: x - 0.25, 0.0, 1.0, 1e-15) == pytest.approx(0.25, abs=1e-15)
+    system, lim = random_arm(6, 2)
+    problem = toptrack.Problem(
+        system,
+        SplinePath(random_waypoints(6, 2), interpolation="pchip"),
+        [
+            ForceLimit(lim["torque"]),
+            VelocityLimit(lim["velocity"]),
+            AccelerationLimit(lim["acceleration"]),
+        ],
+    )
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert max(sol.checks.relative_violations.values()) <= 1e-9

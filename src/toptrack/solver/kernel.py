@@ -141,18 +141,6 @@ def columns(
         return
     n = ndeg[k]
     x2 = 2.0 * x
-    ncol = coef.shape[2]
-    if cols.size == ncol:  # every column: the recurrence over contiguous rows of coef
-        c1 = np.zeros(ncol)
-        c2 = np.zeros(ncol)
-        for j in range(n - 1, 0, -1):
-            for i in range(ncol):
-                tmp = x2 * c1[i] - c2[i] + coef[k, j, i]
-                c2[i] = c1[i]
-                c1[i] = tmp
-        for i in range(ncol):
-            out[i] = x * c1[i] - c2[i] + coef[k, 0, i]
-        return
     for i in range(cols.size):
         col = cols[i]
         b1 = 0.0
@@ -162,6 +150,32 @@ def columns(
             b2 = b1
             b1 = tmp
         out[i] = x * b1 - b2 + coef[k, 0, col]
+
+
+@_jit
+def every_column(
+    edges: FloatArray, coef: FloatArray, ndeg: IntArray, s: float, out: FloatArray
+) -> None:
+    """:func:`columns` for every column: the recurrence over contiguous rows of ``coef``."""
+    k = stretch(edges, s)
+    lo, hi = edges[k], edges[k + 1]
+    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    ncol = coef.shape[2]
+    if not (abs(x) <= 1.0 + 2.0 * margin):
+        for i in range(ncol):
+            out[i] = nan
+        return
+    n = ndeg[k]
+    x2 = 2.0 * x
+    c1 = np.zeros(ncol)
+    c2 = np.zeros(ncol)
+    for j in range(n - 1, 0, -1):
+        for i in range(ncol):
+            tmp = x2 * c1[i] - c2[i] + coef[k, j, i]
+            c2[i] = c1[i]
+            c1[i] = tmp
+    for i in range(ncol):
+        out[i] = x * c1[i] - c2[i] + coef[k, 0, i]
 
 
 @_jit
@@ -344,8 +358,33 @@ def event_values(
     """Every event function at ``(σ, ṡ)`` (``only ≥ 0``: just that one); ``≤ 0`` is an
     event.  Row slacks carry their round-off scale, as in ``curves._Events``."""
     s = origin + sigma
-    columns(edges, coef, ndeg, clip(s, wlo, whi), allcols, co)
     k = active_row
+    if only < 0:
+        every_column(edges, coef, ndeg, clip(s, wlo, whi), co)
+    elif kinds[only] <= 1:  # one row: its columns and the active row's
+        j = rows[only]
+        need = np.empty(8, dtype=np.int64)
+        if kinds[only] == 0:
+            need[0], need[1], need[2], need[3] = j, m + j, 2 * m + j, 3 * m + j
+        else:
+            need[0], need[1], need[2], need[3] = 4 * m + j, 4 * m + j, 4 * m + j, 4 * m + j
+        if order_ == 2:
+            need[4], need[5], need[6], need[7] = k, m + k, 2 * m + k, 3 * m + k
+        else:
+            need[4], need[5], need[6], need[7] = 4 * m + k, 4 * m + r + k, 4 * m + k, 4 * m + k
+        vals = np.empty(8)
+        columns(edges, coef, ndeg, clip(s, wlo, whi), need, vals)
+        for i in range(8):
+            co[need[i]] = vals[i]
+    else:  # stall, path end, breakpoint: no coefficients
+        out[only] = (
+            sd
+            if kinds[only] == 2
+            else ((s_limit - s) if direction > 0 else (s - s_limit))
+            if kinds[only] == 3
+            else ((values[only] - s) if direction > 0 else (s - values[only]))
+        )
+        return
     if order_ == 2:
         sdd = (bound - co[m + k] * sd * sd - co[3 * m + k] * sd - co[2 * m + k]) / co[k]
     else:
@@ -1015,7 +1054,6 @@ def profile_points(
     that sets it (:func:`mvc_pairs`), and the velocity-limit curve with its row (as
     ``rows.max_velocity``; -1 where unbounded)."""
     ncol = coef.shape[2]
-    allcols = np.arange(ncol)
     co = np.empty(ncol)
     a = np.empty((1, m))
     b = np.empty((1, m))
@@ -1028,7 +1066,7 @@ def profile_points(
         lo2[0, j] = lo[j]
         hi2[0, j] = hi[j]
     for p in range(s.size):
-        columns(edges, coef, ndeg, s[p], allcols, co)
+        every_column(edges, coef, ndeg, s[p], co)
         for j in range(m):
             a[0, j] = co[j]
             b[0, j] = co[m + j]

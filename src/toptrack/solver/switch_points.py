@@ -20,6 +20,7 @@ above the optimum.  A missing candidate shows up as a gap in the envelope of the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -135,6 +136,18 @@ def _velocity_function(limits: ProjectedLimits, s: FloatArray) -> FloatArray:
         need = -co.ed[idx, j] * v * v / co.e[idx, j]
     bd = acceleration_bounds(co, v)
     return np.asarray(need - bd.lower, dtype=float)
+
+
+def _root(fn: Callable[[float], float], a: float, b: float, xtol: float) -> float:
+    """A root of ``fn`` in ``[a, b]``, where a vectorized sampling saw a sign change (Brent's
+    method).  Evaluated one point at a time, a value at round-off may come out with the other
+    sign (a different order of summation): the crossing is then at that end, to round-off."""
+    from scipy.optimize import brentq
+
+    fa, fb = fn(a), fn(b)
+    if fa == 0 or fb == 0 or (fa > 0) == (fb > 0) or math.isnan(fa) or math.isnan(fb):
+        return a if abs(fa) <= abs(fb) or math.isnan(fb) else b
+    return float(brentq(fn, a, b, xtol=xtol))
 
 
 def _bisect(keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> float:
@@ -339,7 +352,6 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     """Interior parameters where the path's tangent ``q′`` vanishes in every coordinate
     (to 1e-9 of each coordinate's largest ``|q′|``): common roots of the coordinates' ``q′``,
     found on a sampling that includes the breakpoints and refined by Brent's method."""
-    from scipy.optimize import brentq
 
     length = s_end - s_start
     grid = np.unique(np.concatenate([np.linspace(s_start, s_end, 1001), limits.breakpoints]))
@@ -370,15 +382,17 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     for j in moving:
         col = dq[:, j]
         candidates += [float(x) for x in grid[1:-1][col[1:-1] == 0]]
+
+        def dq_j(x: float, j: int = int(j)) -> float:
+            return float(dq_of(np.array([x]))[0, j])
+
         for i in np.nonzero(np.sign(col[:-1]) * np.sign(col[1:]) < 0)[0]:
             candidates.append(
-                float(
-                    brentq(
-                        lambda x, j=j: float(dq_of(np.array([x]))[0, j]),
-                        grid[i],
-                        grid[i + 1],
-                        xtol=4 * _EPS * max(abs(grid[i]), length),
-                    )
+                _root(
+                    dq_j,
+                    float(grid[i]),
+                    float(grid[i + 1]),
+                    4 * _EPS * max(abs(grid[i]), length),
                 )
             )
     out: list[float] = []
@@ -402,7 +416,6 @@ def _singular_points(
     (``lo ≤ b_k ṡ² + d_k ṡ + c_k ≤ hi``).  The optimal trajectory crosses them with the slope
     from differentiating the row along it (L'Hôpital): with ``x = ṡ²``,
     ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``."""
-    from scipy.optimize import brentq
 
     length = s_end - s_start
     co = safe_evaluate(limits, grid)
@@ -430,15 +443,17 @@ def _singular_points(
             big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound[k], 1e-300)
             roots += [float(x) for x in bps[flips & (big > noise)]]
         crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
+
+        def a_k(x: float, k: int = k) -> float:
+            return float(safe_evaluate(limits, np.array([x])).a[0, k])
+
         for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]:
             roots.append(
-                float(
-                    brentq(
-                        lambda x, k=k: float(safe_evaluate(limits, np.array([x])).a[0, k]),
-                        grid[i],
-                        grid[i + 1],
-                        xtol=4 * _EPS * max(abs(grid[i]), length),
-                    )
+                _root(
+                    a_k,
+                    float(grid[i]),
+                    float(grid[i + 1]),
+                    4 * _EPS * max(abs(grid[i]), length),
                 )
             )
         for root in roots:
