@@ -884,20 +884,18 @@ class _KernelStepper(_PieceStepper):
             s_limit,
             rtol,
             np.asarray(atol, dtype=float),
+            counter=rhs,
         )
         self.meet = _MeetEvents(ev) if ev.meet is not None else None
         self.t, self.y = float(t), np.asarray(y, dtype=float).copy()
-        h = first_step if first_step else self.piece.first_step(self.t, self.y)
-        self.rhs.n_evals += self.piece.n_evals
-        self.piece.n_evals = 0
+        # (NaN where the right-hand side is not finite at the start, as VernerStepper checks)
+        h = self.piece.first_step(self.t, self.y)
         if not math.isfinite(h):
             raise IntegrationFailure("right-hand side not finite at the start", self.t, self.y)
-        self.last_step_size = abs(float(h))
+        self.last_step_size = abs(float(first_step if first_step else h))
 
     def step(self) -> tuple[Step, tuple[float, int] | None]:
         _, step, h_next, theta, index = self.piece.step(self.t, self.y, self.last_step_size)
-        self.rhs.n_evals += self.piece.n_evals
-        self.piece.n_evals = 0
         if step is None:
             raise IntegrationFailure("step size collapsed", self.t, self.y)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))

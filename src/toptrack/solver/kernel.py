@@ -8,7 +8,10 @@ cost ~40–110 µs of interpreter work per right-hand side, for a few flops each
 
 This module does the same arithmetic, in the same order of decisions, compiled by numba
 (``cache=True``: the machine code is kept on disk beside this file, so the one-time compile of
-a few seconds happens once per installation, not per process).  It works on the Chebyshev
+a few seconds happens once per installation, not per process).  Numba's cache sees changes to
+this file only: the Verner tableau and the Chebyshev–Lobatto anchors are baked into the
+machine code as constants, so after editing :mod:`toptrack.integrate.tableaus` remove
+``toptrack/solver/__pycache__/kernel.*.nb[ic]`` (or touch this file).  It works on the Chebyshev
 interpolants of :class:`toptrack.limits.approximation.ChebyshevLimits` (evaluated by
 Clenshaw's recurrence) and knows nothing of robots.  Everything that is not per-step
 arithmetic — which row becomes active at an event, why a curve ends, crossings of other curves
@@ -1272,8 +1275,12 @@ class KernelPiece:
         s_limit: float,
         rtol: float,
         atol: FloatArray,
+        counter: Any = None,
     ):
         self.k = kernel
+        self.counter = counter
+        """An object whose ``n_evals`` counts right-hand-side evaluations too (the piece's
+        ``PhaseRhs``), including those of steps truncated or interpolated later."""
         self.row, self.order = row, order
         self.acols = kernel.active_columns(row, order)
         self.allcols = kernel.all_columns
@@ -1291,6 +1298,11 @@ class KernelPiece:
         self.n_evals = 0
         self._node = np.empty((2, _DENSE + 1))
         self._result = np.empty(7)
+
+    def _count(self, n: int) -> None:
+        self.n_evals += n
+        if self.counter is not None:
+            self.counter.n_evals += n
 
     def _rhs_args(
         self,
@@ -1310,7 +1322,7 @@ class KernelPiece:
 
     def first_step(self, t: float, y: FloatArray) -> float:
         """The starting step size (NaN if the right-hand side is not finite at ``y``)."""
-        self.n_evals += 2
+        self._count(2)
         return float(
             rk_start(
                 *self._rhs_args(),
@@ -1327,13 +1339,13 @@ class KernelPiece:
     def restep(self, y0: FloatArray, h: float) -> FloatArray:
         out = np.empty(4)
         rk_restep(*self._rhs_args(), float(y0[0]), float(y0[1]), h, out)
-        self.n_evals += _TAB_B.size
+        self._count(_TAB_B.size)
         return out[:2].copy()
 
     def nodes(self, y0: FloatArray, h: float, y1: FloatArray) -> FloatArray:
         out = np.empty((2, _DENSE + 1))
         rk_nodes(*self._rhs_args(), float(y0[0]), float(y0[1]), h, float(y1[0]), float(y1[1]), out)
-        self.n_evals += (_DENSE - 1) * _TAB_B.size
+        self._count((_DENSE - 1) * _TAB_B.size)
         return out
 
     def step(
@@ -1379,7 +1391,7 @@ class KernelPiece:
             node,
             res,
         )
-        self.n_evals += int(res[6])
+        self._count(int(res[6]))
         if status != 0:
             return status, None, math.nan, math.nan, -1
         y1 = np.array([res[1], res[2]])
