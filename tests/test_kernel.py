@@ -141,7 +141,15 @@ def test_compiled_inversion_equals_newton_on_the_continuous_extension() -> None:
     targets = np.linspace(0.0, float(step.y1[0]), 11)
     t_out = np.empty(targets.size)
     v_out = np.empty(targets.size)
-    kernel.invert(step._node_values(), step.t0, step.h, targets, t_out, v_out)
+    kernel.invert_steps(
+        step._node_values()[None],
+        np.array([step.t0]),
+        np.array([step.h]),
+        np.zeros(targets.size, dtype=np.int64),
+        targets,
+        t_out,
+        v_out,
+    )
     np.testing.assert_allclose(t_out, np.arcsin(targets), rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(v_out, np.sqrt(1 - targets**2), rtol=1e-10)
 

@@ -386,15 +386,6 @@ class CurveSet:
 
 def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Times and velocities where ``σ(t) = target`` within a step (``σ`` monotone)."""
-    anchors = getattr(step, "_node_values", None)
-    if anchors is not None:
-        from .kernel import invert, jit_enabled
-
-        if jit_enabled():
-            t_c = np.empty(targets.shape)
-            v_c = np.empty(targets.shape)
-            invert(anchors(), float(step.t0), float(step.t1 - step.t0), targets, t_c, v_c)
-            return t_c, v_c
     sa, sb = float(step.y0[0]), float(step.y1[0])
     if sa == sb:
         return np.full(targets.shape, step.t0), np.full(targets.shape, step.y0[1])

@@ -48,7 +48,6 @@ __all__ = [
     "KernelStep",
     "envelope_velocity",
     "first_failure",
-    "invert",
     "invert_one",
     "invert_steps",
     "jit_enabled",
@@ -333,7 +332,6 @@ def event_values(
     edges: FloatArray,
     coef: FloatArray,
     ndeg: IntArray,
-    allcols: IntArray,
     m: int,
     r: int,
     lo: FloatArray,
@@ -437,7 +435,6 @@ def event_at(
     edges: FloatArray,
     coef: FloatArray,
     ndeg: IntArray,
-    allcols: IntArray,
     m: int,
     r: int,
     lo: FloatArray,
@@ -469,7 +466,6 @@ def event_at(
         edges,
         coef,
         ndeg,
-        allcols,
         m,
         r,
         lo,
@@ -499,12 +495,124 @@ def event_at(
 
 
 @_jit
+def refine_event(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    node: FloatArray,
+    e: int,
+    a_th: float,
+    b_th: float,
+    co: FloatArray,
+    col: FloatArray,
+    st: FloatArray,
+) -> float:
+    """Where event ``e`` first becomes ``≤ 0`` in the bracket ``[a_th, b_th]`` of θ (its value
+    is ``≤ 0`` at the anchor ``b_th``), as ``curves._first_event``: NaN if it is not ``≤ 0``
+    at ``b_th`` on the continuous extension (noise), else Brent's method (scipy's brentq,
+    xtol = rtol = 4 ε) from where the event function is defined."""
+
+    def f(theta: float) -> float:
+        return event_at(
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound,
+            origin, wlo, whi, kinds, rows, sides, values, direction, s_limit, node, theta, e,
+            co, col, st,
+        )  # fmt: skip
+
+    fa = f(a_th)
+    fb = f(b_th)
+    if math.isinf(fa) and fb <= 0.0:
+        # undefined at the bracket's start: move it to where it is defined
+        blo, bhi = a_th, b_th
+        for _ in range(80):
+            mid = 0.5 * (blo + bhi)
+            if math.isinf(f(mid)):
+                blo = mid
+            else:
+                bhi = mid
+        a_th = bhi
+        fa = f(a_th)
+    if not fa > 0.0:
+        return a_th
+    if not fb <= 0.0:
+        return nan
+    xtol = 4.0 * eps
+    rtl = 4.0 * eps
+    xpre, xcur = a_th, b_th
+    fpre, fcur = fa, fb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    if fcur == 0.0:
+        return xcur
+    for _ in range(100):
+        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = 0.5 * (xtol + rtl * abs(xcur))
+        sbis = 0.5 * (xblk - xcur)
+        if fcur == 0.0 or abs(sbis) < delta:
+            break
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0.0 else -delta
+        fcur = f(xcur)
+    return xcur
+
+
+@_jit
 def step_scan(
     edges: FloatArray,
     coef: FloatArray,
     ndeg: IntArray,
     acols: IntArray,
-    allcols: IntArray,
     m: int,
     r: int,
     lo: FloatArray,
@@ -619,14 +727,13 @@ def step_scan(
     ne = kinds.size
     npt = cheb.size
     g = np.empty((ne, npt))
-    co = np.empty(allcols.size)
+    co = np.empty(coef.shape[2])
     col = np.empty(ne)
     for p in range(npt):
         event_values(
             edges,
             coef,
             ndeg,
-            allcols,
             m,
             r,
             lo,
@@ -668,106 +775,13 @@ def step_scan(
             if j == 0:
                 theta = 0.0
             else:
-                a_th = cheb[j - 1]
-                b_th = cheb[j]
-                fa = event_at(
-                    edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi, active_row,
-                    order_, bound, origin, wlo, whi, kinds, rows, sides, values,
-                    direction, s_limit, node, a_th, e, co, col, st,
+                theta = refine_event(
+                    edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_,
+                    bound, origin, wlo, whi, kinds, rows, sides, values, direction, s_limit,
+                    node, e, cheb[j - 1], cheb[j], co, col, st,
                 )  # fmt: skip
-                fb = event_at(
-                    edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi, active_row,
-                    order_, bound, origin, wlo, whi, kinds, rows, sides, values,
-                    direction, s_limit, node, b_th, e, co, col, st,
-                )  # fmt: skip
-                if math.isinf(fa) and fb <= 0.0:
-                    # undefined at the bracket's start: move it to where it is defined
-                    blo, bhi = a_th, b_th
-                    for _ in range(80):
-                        mid = 0.5 * (blo + bhi)
-                        fm = event_at(
-                            edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi,
-                            active_row, order_, bound, origin, wlo, whi, kinds, rows,
-                            sides, values, direction, s_limit, node, mid, e, co, col, st,
-                        )  # fmt: skip
-                        if math.isinf(fm):
-                            blo = mid
-                        else:
-                            bhi = mid
-                    a_th = bhi
-                    fa = event_at(
-                        edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi, active_row,
-                        order_, bound, origin, wlo, whi, kinds, rows, sides, values,
-                        direction, s_limit, node, a_th, e, co, col, st,
-                    )  # fmt: skip
-                if not fa > 0.0:
-                    theta = a_th
-                elif not fb <= 0.0:  # the node value was noise: no crossing here
+                if math.isnan(theta):  # the node value was noise: no crossing here
                     continue
-                else:
-                    # Brent's method (scipy's brentq), xtol = rtol = 4 ε
-                    xtol = 4.0 * eps
-                    rtl = 4.0 * eps
-                    xpre, xcur = a_th, b_th
-                    fpre, fcur = fa, fb
-                    xblk = 0.0
-                    fblk = 0.0
-                    spre = 0.0
-                    scur = 0.0
-                    theta = xcur
-                    if fcur == 0.0:
-                        theta = xcur
-                    else:
-                        for _ in range(100):
-                            if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
-                                xblk = xpre
-                                fblk = fpre
-                                spre = xcur - xpre
-                                scur = spre
-                            if abs(fblk) < abs(fcur):
-                                xpre = xcur
-                                xcur = xblk
-                                xblk = xpre
-                                fpre = fcur
-                                fcur = fblk
-                                fblk = fpre
-                            delta = 0.5 * (xtol + rtl * abs(xcur))
-                            sbis = 0.5 * (xblk - xcur)
-                            if fcur == 0.0 or abs(sbis) < delta:
-                                break
-                            if abs(spre) > delta and abs(fcur) < abs(fpre):
-                                if xpre == xblk:
-                                    stry = -fcur * (xcur - xpre) / (fcur - fpre)
-                                else:
-                                    dpre = (fpre - fcur) / (xpre - xcur)
-                                    dblk = (fblk - fcur) / (xblk - xcur)
-                                    stry = (
-                                        -fcur
-                                        * (fblk * dblk - fpre * dpre)
-                                        / (dblk * dpre * (fblk - fpre))
-                                    )
-                                if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
-                                    spre = scur
-                                    scur = stry
-                                else:
-                                    spre = sbis
-                                    scur = sbis
-                            else:
-                                spre = sbis
-                                scur = sbis
-                            xpre = xcur
-                            fpre = fcur
-                            if abs(scur) > delta:
-                                xcur += scur
-                            else:
-                                xcur += delta if sbis > 0.0 else -delta
-                            fcur = event_at(
-                                edges, coef, ndeg, allcols, m, r, lo, hi, elo, ehi,
-                                active_row, order_, bound, origin, wlo, whi, kinds, rows,
-                                sides, values, direction, s_limit, node, xcur, e, co, col,
-                                st,
-                            )  # fmt: skip
-                        theta = xcur
             if theta < best_theta:
                 best_theta = theta
                 best_e = e
@@ -1005,18 +1019,6 @@ def invert_one(node: FloatArray, t0: float, h: float, target: float, out: FloatA
 
 
 @_jit
-def invert(
-    node: FloatArray, t0: float, h: float, targets: FloatArray, t_out: FloatArray, v_out: FloatArray
-) -> None:
-    """:func:`invert_one` for several targets within one step."""
-    res = np.empty(2)
-    for i in range(targets.size):
-        invert_one(node, t0, h, targets[i], res)
-        t_out[i] = res[0]
-        v_out[i] = res[1]
-
-
-@_jit
 def invert_steps(
     nodes: FloatArray,
     t0s: FloatArray,
@@ -1211,10 +1213,6 @@ class Kernel:
             return np.array([row, m + row, 2 * m + row, 3 * m + row], dtype=np.int64)
         return np.array([4 * m + row, 4 * m + r + row], dtype=np.int64)
 
-    @property
-    def all_columns(self) -> IntArray:
-        return np.arange(4 * self.m + 2 * self.r, dtype=np.int64)
-
 
 class KernelStep(Step):
     """An accepted step of :class:`KernelPiece`, with the continuous extension of
@@ -1283,7 +1281,6 @@ class KernelPiece:
         ``PhaseRhs``), including those of steps truncated or interpolated later."""
         self.row, self.order = row, order
         self.acols = kernel.active_columns(row, order)
-        self.allcols = kernel.all_columns
         if order == 2:
             self.bound = float(kernel.hi[row] if side > 0 else kernel.lo[row])
         else:
@@ -1361,7 +1358,6 @@ class KernelPiece:
             k.coef,
             k.ndeg,
             self.acols,
-            self.allcols,
             k.m,
             k.r,
             k.lo,
