@@ -118,3 +118,25 @@ def test_the_minimum_time_does_not_depend_on_the_interpolants(interpolation: str
     assert fast.status == slow.status == "optimal", (fast.message, slow.message)
     assert fast.duration == pytest.approx(slow.duration, rel=1e-10)
     assert fast.checks is not None and fast.checks.passed
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 17, 64, 257])
+def test_chebyshev_coefficients_are_the_type_two_dct(n: int) -> None:
+    """The FFT-based coefficients (Makhoul's reordering) against the defining cosine sum
+    c_j = (2/n) Σ_k v_k cos(πj(k + ½)/n), c_0 halved, and against scipy's DCT-II; and the
+    interpolant reproduces the values at the Chebyshev points."""
+    from scipy.fft import dct
+
+    from toptrack.limits.approximation import _cheb_coefficients, _cheb_points, _chebyshev_sum
+
+    v = np.random.default_rng(n).standard_normal((n, 4))
+    coef = _cheb_coefficients(v)
+    j, k = np.arange(n)[:, None], np.arange(n)[None, :]
+    direct = (2.0 / n) * np.cos(np.pi * j * (k + 0.5) / n) @ v
+    direct[0] /= 2.0
+    assert np.max(np.abs(coef - direct)) <= 1e-14 * max(1.0, np.sqrt(n))
+    ref = dct(v, type=2, axis=0) / n
+    ref[0] /= 2.0
+    assert np.max(np.abs(coef - ref)) <= 1e-14 * max(1.0, np.sqrt(n))
+    # (the cos(j·arccos x) evaluation loses ~n ε near x = ±1 on non-decaying coefficients)
+    assert np.max(np.abs(_chebyshev_sum(coef, _cheb_points(n)) - v)) <= 1e-13 * n

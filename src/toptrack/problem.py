@@ -136,7 +136,7 @@ def _check_metric_along(system: System, path: Path) -> None:
     Checked at 257 points, then each local minimum of ``λ_min/λ_max`` is refined by a bounded
     scalar minimization, so an isolated singular point between samples is found too.
     """
-    from scipy.optimize import minimize_scalar
+    from .integrate.scalar import minimize_bounded
 
     s = np.linspace(path.s_start, path.s_end, 257)
     q = path.evaluate(s)[0]
@@ -144,13 +144,13 @@ def _check_metric_along(system: System, path: Path) -> None:
     ratio = _conditioning(system, path, s)
     interior = np.nonzero((ratio[1:-1] <= ratio[:-2]) & (ratio[1:-1] <= ratio[2:]))[0] + 1
     for i in interior[np.argsort(ratio[interior])][:4]:
-        res = minimize_scalar(
+        x, _ = minimize_bounded(
             lambda x: float(_conditioning(system, path, np.array([x]))[0]),
-            bounds=(s[i - 1], s[i + 1]),
-            method="bounded",
-            options={"xatol": 1e-14 * (path.s_end - path.s_start)},
+            s[i - 1],
+            s[i + 1],
+            xatol=1e-14 * (path.s_end - path.s_start),
         )
-        system.check_metric(path.evaluate(np.array([res.x]))[0])
+        system.check_metric(path.evaluate(np.array([x]))[0])
 
 
 def _check_position_limits(system: System, path: Path) -> None:
@@ -164,9 +164,8 @@ def _check_position_limits(system: System, path: Path) -> None:
     limits = system.position_limits
     if limits is None:
         return
-    from scipy.optimize import minimize_scalar
-
     from .errors import PathError
+    from .integrate.scalar import minimize_bounded
 
     lower, upper = (np.asarray(x, dtype=float) for x in limits)
     s = np.linspace(path.s_start, path.s_end, 1025)
@@ -181,16 +180,15 @@ def _check_position_limits(system: System, path: Path) -> None:
             k = int(np.argmax(excess))
             worst_s, worst = float(s[k]), float(excess[k])
             if -rise[j] <= worst <= 0:
-                lo_s, hi_s = s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]
-                res = minimize_scalar(
-                    lambda x, j=j, sign=sign, bound=bound: (
-                        -sign * (float(path.evaluate(np.array([x]))[0][0, j]) - bound)
-                    ),
-                    bounds=(lo_s, hi_s),
-                    method="bounded",
-                    options={"xatol": 1e-12 * (path.s_end - path.s_start)},
+                lo_s, hi_s = float(s[max(k - 1, 0)]), float(s[min(k + 1, len(s) - 1)])
+
+                def inside(x: float, j: int = j, sign: float = sign, bound: float = bound) -> float:
+                    return -sign * (float(path.evaluate(np.array([x]))[0][0, j]) - bound)
+
+                worst_s, fun = minimize_bounded(
+                    inside, lo_s, hi_s, xatol=1e-12 * (path.s_end - path.s_start)
                 )
-                worst_s, worst = float(res.x), -float(res.fun)
+                worst = -fun
             if worst > 1e-12 * max(1.0, abs(bound)):
                 out = np.nonzero(excess > 0)[0]
                 if out.size and out[0] > 0:  # where it first leaves: bisect the crossing

@@ -39,11 +39,13 @@ def _cheb_points(n: int) -> FloatArray:
 
 def _cheb_coefficients(values: FloatArray) -> FloatArray:
     """Chebyshev coefficients of the interpolant through ``values`` (``(n, k)``) at
-    :func:`_cheb_points` (a type-II DCT)."""
-    from scipy.fft import dct
-
+    :func:`_cheb_points`: ``c_j = (2/n) Σ_k v_k cos(πj(k + ½)/n)``, ``c_0`` halved — a type-II
+    DCT, computed by one complex FFT of length ``n`` (Makhoul's reordering; numpy's FFT, as
+    scipy.fft costs ~0.2 s to import)."""
     n = values.shape[0]
-    coef: FloatArray = np.asarray(dct(values, type=2, axis=0), dtype=float) / n
+    v = np.concatenate([values[::2], values[1::2][::-1]], axis=0)
+    twiddle = np.exp(-0.5j * np.pi * np.arange(n) / n)[:, None]
+    coef: FloatArray = (2.0 / n) * np.real(twiddle * np.fft.fft(v, axis=0))
     coef[0] /= 2.0
     return coef
 

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import LimitError
+from ..integrate.scalar import brentq
 from ..path.base import Path
 from ..system.base import System
 from .base import FloatArray, SecondOrderLimit
@@ -138,24 +139,17 @@ def motion_sign(v: FloatArray, direction: FloatArray | None) -> FloatArray:
 def joint_velocity_reversals(path: Path, joints: ArrayLike, samples: int = 2049) -> FloatArray:
     """Parameters where ``q′_j(s)`` changes sign for the given joints (Brent's method on a
     sampling of the path)."""
-    from scipy.optimize import brentq
-
     s = np.linspace(path.s_start, path.s_end, samples)
     dq = path.evaluate(s)[1]
     out: list[float] = []
     for j in np.atleast_1d(np.asarray(joints, dtype=int)):
         v = dq[:, j]
+
+        def tangent(x: float, j: int = int(j)) -> float:
+            return float(path.evaluate(np.array([x]))[1][0, j])
+
         for i in np.nonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0)[0]:
-            out.append(
-                float(
-                    brentq(
-                        lambda x, j=j: float(path.evaluate(np.array([x]))[1][0, j]),
-                        s[i],
-                        s[i + 1],
-                        xtol=1e-15 * (path.s_end - path.s_start),
-                    )
-                )
-            )
+            out.append(brentq(tangent, s[i], s[i + 1], xtol=1e-15 * (path.s_end - path.s_start)))
         out += [float(x) for x in s[1:-1][v[1:-1] == 0]]
     return np.unique(np.asarray(out, dtype=float))
 

@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import KinematicsError, PathError
 from ..integrate.rk import IntegrationFailure, VernerStepper
+from ..integrate.scalar import brentq
 from .base import FloatArray, Path
 
 __all__ = ["EndPoint", "ImplicitEquations", "ImplicitPath", "SymbolicEquations"]
@@ -677,7 +678,6 @@ def _hermite5(
 
 def _bisect_root(step: Any, ta: float, tb: float, g: Any) -> float:
     """First root of ``g(step(t))`` in ``[ta, tb]`` where ``g(ta) > 0 ≥ g(tb)`` (Brent)."""
-    from scipy.optimize import brentq
 
     def gg(t: float) -> float:
         value = float(g(step(t)))

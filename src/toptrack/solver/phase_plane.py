@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..integrate.scalar import brentq
 from ..limits.base import ProjectedLimits
 from .curves import (
     MAX,
@@ -378,8 +379,6 @@ def _envelope(
 ) -> tuple[list[tuple[int, float, float]], tuple[float, float] | None]:
     """Lower envelope of the curves on ``[s_start, s_end]`` as ``(curve, s_lo, s_hi)`` pieces,
     or the first gap ``(s_a, s_b)`` no curve covers."""
-    from scipy.optimize import brentq
-
     spans = [c.s_range() for c in curves]
     # curves end at located events: coverage is judged to round-off of the parameter
     slack = 64 * _EPS * max(abs(s_start), abs(s_end), tol)

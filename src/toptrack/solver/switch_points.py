@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..integrate.scalar import brentq
 from ..limits.base import Coefficients, ProjectedLimits
 from .curves import compiled_kernel, safe_evaluate
 from .rows import acceleration_bounds, max_velocity
@@ -142,8 +143,6 @@ def _root(fn: Callable[[float], float], a: float, b: float, xtol: float) -> floa
     """A root of ``fn`` in ``[a, b]``, where a vectorized sampling saw a sign change (Brent's
     method).  Evaluated one point at a time, a value at round-off may come out with the other
     sign (a different order of summation): the crossing is then at that end, to round-off."""
-    from scipy.optimize import brentq
-
     fa, fb = fn(a), fn(b)
     if fa == 0 or fb == 0 or (fa > 0) == (fb > 0) or math.isnan(fa) or math.isnan(fb):
         return a if abs(fa) <= abs(fb) or math.isnan(fb) else b
@@ -504,8 +503,6 @@ def find_switch_points(
 ) -> list[SwitchPoint]:
     """All candidate switch points on ``[s_start, s_end]`` (see the module docstring);
     ``cusps`` from :func:`find_cusps`."""
-    from scipy.optimize import brentq
-
     length = s_end - s_start
     # each breakpoint enters as its two one-sided neighbours, so that every sampling interval
     # lies on one stretch (the coefficients may jump at a knot, and a value exactly on it

@@ -1,0 +1,68 @@
+"""toptrack's own Brent root finder and bounded minimizer (``toptrack.integrate.scalar``),
+checked against closed-form roots and minimizers, and against scipy.optimize, whose
+algorithms they carry (scipy's brentq is C; the two must agree to the tolerance)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq as scipy_brentq
+from scipy.optimize import minimize_scalar
+
+from toptrack.integrate.scalar import brentq, minimize_bounded
+
+ROOTS = [
+    # (f, a, b, exact root)
+    (lambda x: x * x - 2.0, 0.0, 2.0, math.sqrt(2.0)),
+    (lambda x: math.cos(x) - x, 0.0, 1.0, 0.7390851332151607),  # Dottie number
+    (lambda x: math.exp(x) - 10.0, -5.0, 10.0, math.log(10.0)),
+    (lambda x: x**3 - 2.0 * x - 5.0, 2.0, 3.0, 2.0945514815423265),  # Wallis' cubic
+    (lambda x: math.atan(1e6 * (x - 0.3)), -1.0, 1.0, 0.3),  # nearly a step
+    (lambda x: x, -1.0, 0.0, 0.0),  # root at an end
+]
+
+
+@pytest.mark.parametrize("case", range(len(ROOTS)))
+def test_brentq_roots(case: int) -> None:
+    f, a, b, exact = ROOTS[case]
+    xtol = 1e-15
+    x = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+    tol = xtol + 4 * np.finfo(float).eps * abs(exact)
+    assert abs(x - exact) <= 2 * tol
+    ref = scipy_brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+    assert abs(x - ref) <= 2 * tol
+
+
+def test_brentq_errors() -> None:
+    with pytest.raises(ValueError, match="different signs"):
+        brentq(lambda x: x * x + 1.0, -1.0, 1.0)
+    with pytest.raises(ValueError, match="NaN"):
+        brentq(lambda x: math.nan if 0.2 < x < 0.8 else x - 0.5, 0.0, 1.0)
+    with pytest.raises(ValueError, match="xtol"):
+        brentq(lambda x: x, -1.0, 1.0, xtol=0.0)
+    with pytest.raises(RuntimeError, match="converge"):
+        brentq(lambda x: x - 1e-3, -1.0, 1.0, xtol=1e-300, maxiter=2)
+
+
+MINIMA = [
+    # (f, a, b, exact minimizer)
+    (lambda x: (x - 0.3) ** 2, -1.0, 2.0, 0.3),
+    (lambda x: -math.sin(x), 0.0, 3.0, 0.5 * math.pi),
+    (lambda x: math.cosh(x - 1.7) + 0.1 * (x - 1.7) ** 4, 0.0, 2.0, 1.7),
+    (lambda x: x, 0.0, 1.0, 0.0),  # minimum at the bound: approached, never evaluated on it
+]
+
+
+@pytest.mark.parametrize("case", range(len(MINIMA)))
+def test_minimize_bounded(case: int) -> None:
+    f, a, b, exact = MINIMA[case]
+    x, fx = minimize_bounded(f, a, b, xatol=1e-10)
+    assert fx == f(x)
+    assert a < x < b
+    # at a smooth minimum f is flat: x is found to ~sqrt(ε) relative, f to ε
+    assert abs(x - exact) <= 1e-7 * max(1.0, abs(exact))
+    ref = minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": 1e-10})
+    assert x == pytest.approx(float(ref.x), abs=1e-7)
+    assert fx <= float(ref.fun) + 1e-14 * max(1.0, abs(float(ref.fun)))
