@@ -63,3 +63,39 @@ def test_verify_is_recorded_in_the_json_report(paper_solutions) -> None:  # type
     assert report["max_force_violation"] < 1e-12
     assert {e["kind"] for e in report["events"]} == {"switch", "saturation"}
     _ = toptrack  # the API is what produced the report
+
+
+def test_simulation_integrators_agree(arm, paper_solutions) -> None:  # type: ignore[no-untyped-def]
+    """The simulation by toptrack's Verner 9(8) (default) and by scipy's DOP853 (independent
+    code): both track the planned motion of case (b) to ~1e-11, so they agree to that."""
+    sol = paper_solutions["b"]
+    p = sol.problem
+    ours = simulate(arm, p.path, sol.trajectory, method="verner98")
+    scipy = simulate(arm, p.path, sol.trajectory, method="dop853")
+    for report in (ours, scipy):
+        assert report.max_deviation < 1e-10
+        assert report.final_position_error < 1e-10
+        assert report.final_velocity_error < 1e-9
+        assert report.max_path_residual < 1e-11
+
+
+def test_simulation_controls_are_one_sided_at_the_switch(paper_solutions) -> None:  # type: ignore[no-untyped-def]
+    """Case (a) switches Q1 from +3 to −3 N m at t = 0.5208 s (seed paper, Fig. 2): the
+    segment ending there is driven by +3 up to its end, the next one by −3 from its start,
+    and both are interpolated (no stretch evaluated directly)."""
+    from toptrack.verify import _Controls
+
+    sol = paper_solutions["a"]
+    traj = sol.trajectory
+    segs = traj.time_law.segments
+    k = next(i for i in range(len(segs) - 1) if segs[i].active.side != segs[i + 1].active.side)
+    assert segs[k].t_end == pytest.approx(0.5208, abs=1e-4)
+    before = _Controls(traj, [k], False, 1e-12)
+    after = _Controls(traj, [k + 1], False, 1e-12)
+    assert before.direct_pieces == after.direct_pieces == 0
+    assert before(segs[k].t_end)[0] == pytest.approx(3.0, abs=1e-9)
+    assert after(segs[k + 1].t_start)[0] == pytest.approx(-3.0, abs=1e-9)
+    # between the nodes, the interpolant is the trajectory's own force
+    t = np.linspace(segs[k].t_start, segs[k].t_end, 7)[1:-1]
+    direct = traj.evaluate(t, k).force[:, 0]
+    assert np.max(np.abs([before(x)[0] for x in t] - direct)) < 1e-11

@@ -92,15 +92,17 @@ class Trajectory:
     def duration(self) -> float:
         return self.time_law.duration
 
-    def evaluate(self, t: ArrayLike) -> Samples:
+    def evaluate(self, t: ArrayLike, segment: int | None = None) -> Samples:
         """The motion at times ``t`` (s).  After the end the system rests at the end point,
-        held by the static forces ``Q = ∂Π/∂q``."""
+        held by the static forces ``Q = ∂Π/∂q``.  With ``segment`` (an index into
+        ``time_law.segments``) all times are evaluated on that segment: at its ends, the
+        one-sided values of the forces, which jump at a switch."""
         tt = np.atleast_1d(np.asarray(t, dtype=float))
-        s, sd, sdd = self.time_law.evaluate(tt)
+        s, sd, sdd = self.time_law.evaluate(tt, segment)
         after = tt > self.duration
         sd = np.where(after, 0.0, sd)
         sdd = np.where(after, 0.0, sdd)
-        q, dq, ddq = self._path_at(tt, s)
+        q, dq, ddq = self._path_at(tt, s, segment)
         qd = dq * sd[:, None]
         qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
         force = self.system.inverse_dynamics(q, qd, qdd)
@@ -133,12 +135,14 @@ class Trajectory:
         tt = np.atleast_1d(np.asarray(t, dtype=float))
         return self._path_at(tt, self.time_law.evaluate(tt)[0])[1]
 
-    def _path_at(self, t: FloatArray, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def _path_at(
+        self, t: FloatArray, s: FloatArray, segment: int | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``q, q′, q″`` at ``s(t)``; on a path with stops, from the piece the motion is on
         at ``t`` (at a corner ``q′`` jumps, and ``s`` alone does not say which side)."""
         if not self._pieces:
             return self.path.evaluate(s)
-        idx = self.time_law.pieces(t)
+        idx = self.time_law.pieces(t, segment)
         q, dq, ddq = (np.empty((len(s), self.path.n)) for _ in range(3))
         for k in np.unique(idx):
             mask = idx == k

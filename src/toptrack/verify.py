@@ -188,6 +188,92 @@ def cartesian_deviation(path: Path, q: FloatArray) -> dict[str, float] | None:
     return {"position": float(np.max(pos)), "orientation": float(np.max(rot))}
 
 
+_CONTROL_DEPTH = 4
+"""Halvings of a segment before a stretch of the controls is evaluated directly instead (a
+segment is one step of a smooth curve: its controls are polynomial to round-off at once)."""
+_CONTROL_NOISE = 1e-8
+"""Largest scatter of the trajectory's own values (relative to the largest control of its
+kind) that an interpolant is accepted at when halving no longer reduces its error."""
+
+
+class _Controls:
+    """The planned controls on consecutive segments of the time law — the actuator forces
+    ``Q(t)`` (or with drives the voltages ``U(t)``) and the planned ``q̇(t)`` (for the sign of
+    Coulomb friction) — as polynomials through their values at 17 Chebyshev–Lobatto points of
+    sub-intervals of each segment.
+
+    Between switches the controls are smooth, so a simulation right-hand side costs a
+    polynomial evaluation and the forward dynamics, not a trajectory evaluation (an implicit
+    path's Newton projection, the time law's inversion and the inverse dynamics).  A
+    sub-interval's polynomial is accepted when it matches the trajectory's values at the 16
+    midpoints between its nodes to ``tol`` times the largest value of the same kind (controls,
+    or velocities) on the segment.  Otherwise it is halved: the truncation error of a
+    degree-16 interpolant then falls ~10⁵-fold, so an error that falls less than 8-fold is
+    the values' own scatter (round-off of the inverse dynamics on a very short step, for
+    instance) and is accepted if below :data:`_CONTROL_NOISE`; past :data:`_CONTROL_DEPTH`
+    halvings (a jump) the trajectory is evaluated directly at each right-hand side.  Each
+    segment is evaluated on its own side of its ends (the forces jump at a switch).
+    """
+
+    def __init__(self, trajectory: Trajectory, segments: list[int], voltage: bool, tol: float):
+        from .integrate.rk import DENSE_NODES as _CHEB
+        from .integrate.rk import barycentric
+
+        self._trajectory = trajectory
+        self._voltage = voltage
+        self._barycentric = barycentric
+        mid = 0.5 * (_CHEB[:-1] + _CHEB[1:])
+        pieces: list[tuple[float, float, int, FloatArray | None]] = []
+        for k in segments:
+            seg = trajectory.time_law.segments[k]
+            scale: FloatArray | None = None
+            todo = [(seg.t_start, seg.t_end, 0, math.inf)]
+            while todo:
+                a, b, depth, parent = todo.pop()
+                values = self.direct(np.concatenate([a + _CHEB * (b - a), a + mid * (b - a)]), k)
+                nodes, check = values[:, : _CHEB.size], values[:, _CHEB.size :]
+                if scale is None:  # the largest control, and velocity, on the segment
+                    size = np.maximum(np.max(np.abs(values), axis=1), 1e-300)
+                    n = size.size // 2
+                    scale = np.repeat([np.max(size[:n]), np.max(size[n:])], n)
+                miss = np.abs(barycentric(nodes, a, b - a, a + mid * (b - a)) - check)
+                err = float(np.max(miss / scale[:, None]))
+                noise = depth > 0 and err > parent / 8 and err <= _CONTROL_NOISE
+                if err <= tol or noise or depth >= _CONTROL_DEPTH:
+                    pieces.append((a, b - a, k, nodes if err <= tol or noise else None))
+                else:
+                    c = 0.5 * (a + b)
+                    todo += [(c, b, depth + 1, err), (a, c, depth + 1, err)]
+        self._pieces = sorted(pieces, key=lambda p: p[0])
+        self._starts = np.array([p[0] for p in self._pieces])
+
+    @property
+    def pieces(self) -> int:
+        """Number of sub-intervals (interpolated or direct)."""
+        return len(self._pieces)
+
+    @property
+    def direct_pieces(self) -> int:
+        """Number of sub-intervals evaluated directly."""
+        return sum(p[3] is None for p in self._pieces)
+
+    def direct(self, t: FloatArray, segment: int) -> FloatArray:
+        """Controls and planned ``q̇`` at times ``t`` from the trajectory, on ``segment``
+        (``(2n, N)``)."""
+        motion = self._trajectory.evaluate(t, segment)
+        u = motion.voltage if self._voltage else motion.force
+        assert u is not None
+        return np.concatenate([u.T, motion.qd.T])
+
+    def __call__(self, t: float) -> FloatArray:
+        """Controls and planned ``q̇`` at time ``t`` (``(2n,)``)."""
+        k = max(int(np.searchsorted(self._starts, t, side="right")) - 1, 0)
+        start, width, segment, table = self._pieces[k]
+        if table is None:
+            return self.direct(np.array([t]), segment)[:, 0]
+        return self._barycentric(table, start, width, t)
+
+
 def simulate(
     system: System,
     path: Path,
@@ -195,6 +281,7 @@ def simulate(
     rtol: float = 1e-12,
     friction: Any = None,
     drives: Any = None,
+    method: str = "verner98",
 ) -> SimulationReport:
     """Integrate ``q̈ = FD(q, q̇, τ(t) − friction)`` with the computed actuator forces ``τ(t)``
     from the initial state.  Coulomb friction takes the sign of the planned joint velocity
@@ -202,8 +289,16 @@ def simulate(
 
     With DC ``drives`` the controls are the planned drive voltages ``U(t)``, and the drive
     equations are integrated with the link dynamics: ``(M + N²J) q̈ = N k_t (U − k_e N q̇)/R
-    − N²B q̇ − F sign(q̇) − h − g`` (back-EMF and viscous friction from the simulated q̇)."""
-    from scipy.integrate import solve_ivp
+    − N²B q̇ − F sign(q̇) − h − g`` (back-EMF and viscous friction from the simulated q̇).
+
+    Each smooth stretch of the controls — consecutive segments of the time law on the same
+    piece of the same curve (one active row, no knot): the controls jump only between them —
+    is integrated in its own clock by ``method`` (``"verner98"``, toptrack's Verner 9(8), or
+    ``"dop853"``, scipy's) at ``rtol``; the controls are applied through :class:`_Controls`
+    (polynomials matching the trajectory to ``rtol`` of their size, else the trajectory
+    itself).  The deviation from the planned motion and the path residual are measured at
+    every accepted step."""
+    from .integrate.rk import IntegrationFailure, make_stepper
 
     n = system.n
     q0 = path.q_start
@@ -216,46 +311,59 @@ def simulate(
     scale_v = max(scale_q / duration, float(np.max(np.abs(ends.qd))))
     atol = np.concatenate([np.full(n, rtol * scale_q), np.full(n, rtol * scale_v)])
 
-    origin = 0.0  # each segment is integrated in its own clock (late, long motions)
-
-    def rhs(tau: float, y: FloatArray) -> FloatArray:
-        motion = trajectory.evaluate(np.array([origin + tau]))
+    def acceleration(y: FloatArray, u: FloatArray) -> FloatArray:
         if drives is not None:
-            assert motion.voltage is not None
-            acc = drives.forward(system, y[:n], y[n:], motion.voltage[0], sign_of=motion.qd[0])
-            return np.concatenate([y[n:], acc])
-        force = motion.force[0]
+            return np.asarray(drives.forward(system, y[:n], y[n:], u[:n], sign_of=u[n:]))
+        force = u[:n]
         if friction is not None:
-            force = force - friction(y[n:], motion.qd[0])
-        acc = system.forward_dynamics(y[:n], y[n:], force)
-        return np.concatenate([y[n:], acc])
+            force = force - friction(y[n:], u[n:])
+        return system.forward_dynamics(y[:n], y[n:], force)
 
     state = np.concatenate([q0, qd_start])
     max_resid = 0.0
     max_dev = 0.0
-    for seg in trajectory.time_law.segments:
+    segments = trajectory.time_law.segments
+    stretches: list[list[int]] = []
+    for k, seg in enumerate(segments):
         if seg.t_end <= seg.t_start:
             continue
-        origin = seg.t_start
-        sol = solve_ivp(
-            rhs,
-            (0.0, seg.t_end - seg.t_start),
-            state,
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-            dense_output=True,
-        )
-        if not sol.success:
+        last = segments[stretches[-1][-1]] if stretches else None
+        if last is not None and last.rhs is seg.rhs and last.t_end == seg.t_start:
+            stretches[-1].append(k)
+        else:
+            stretches.append([k])
+    for stretch in stretches:
+        origin = segments[stretch[0]].t_start
+        length = segments[stretch[-1]].t_end - origin
+        controls = _Controls(trajectory, stretch, drives is not None, rtol)
+
+        def rhs(
+            tau: Any, y: FloatArray, controls: _Controls = controls, origin: float = origin
+        ) -> FloatArray:
+            times = np.broadcast_to(np.asarray(tau, dtype=float), (y.shape[1],))
+            out = np.empty_like(y)
+            out[:n] = y[n:]
+            for i in range(y.shape[1]):
+                out[n:, i] = acceleration(y[:, i], controls(origin + float(times[i])))
+            return out
+
+        try:
+            stepper = make_stepper(method, rhs, 0.0, state, 1.0, rtol, atol, max_step=length)
+            times, states = [], []
+            while length - stepper.t > 64 * np.finfo(float).eps * length:
+                stepper.limit(length - stepper.t)  # land on the segment's end
+                stepper.step()
+                times.append(min(stepper.t, length))
+                states.append(stepper.y.copy())
+        except IntegrationFailure:
             return SimulationReport(math.inf, math.inf, math.inf, math.inf, rtol)
-        probe = np.linspace(0.0, seg.t_end - seg.t_start, 9)
-        ys = sol.sol(probe).T
-        planned = trajectory.evaluate(origin + probe)
+        ys = np.array(states)
+        planned = trajectory.evaluate(origin + np.array(times))
         max_dev = max(max_dev, float(np.max(np.linalg.norm(ys[:, :n] - planned.q, axis=1))))
         res = path.residual(ys[:, :n])
         if res.size:
             max_resid = max(max_resid, float(np.max(np.abs(res))))
-        state = sol.y[:, -1]
+        state = states[-1]
     return SimulationReport(
         max_path_residual=max_resid,
         max_deviation=max_dev,

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from .tableaus import VERNER98, Tableau
 
 __all__ = [
+    "DENSE_NODES",
     "DOP853Stepper",
     "IntegrationFailure",
     "Rhs",
@@ -49,6 +50,8 @@ _CHEB = 0.5 * (1.0 - np.cos(np.pi * np.arange(_DENSE_DEGREE + 1) / _DENSE_DEGREE
 _CHEB_W = np.array([(-1.0) ** j for j in range(_DENSE_DEGREE + 1)])
 _CHEB_W[0] *= 0.5
 _CHEB_W[-1] *= 0.5
+DENSE_NODES = _CHEB
+"""The 17 Chebyshev–Lobatto points of ``[0, 1]`` that :func:`barycentric` interpolates at."""
 
 
 class IntegrationFailure(RuntimeError):
@@ -213,6 +216,10 @@ class Stepper(ABC):
     def last_step_size(self) -> float:
         """Absolute size of the step the stepper would try next."""
 
+    @abstractmethod
+    def limit(self, h_max: float) -> None:
+        """Make the next step no longer than ``h_max`` (> 0), e.g. to land on an end time."""
+
 
 def _initial_step(
     fun: Rhs,
@@ -267,6 +274,9 @@ class VernerStepper(Stepper):
     @property
     def last_step_size(self) -> float:
         return self._h
+
+    def limit(self, h_max: float) -> None:
+        self._h = min(self._h, h_max)
 
     def step(self) -> VernerStep:
         order = self.tableau.order
@@ -348,6 +358,9 @@ class DOP853Stepper(Stepper):
     def last_step_size(self) -> float:
         h = self._solver.h_abs
         return float(h) if h is not None else 0.0
+
+    def limit(self, h_max: float) -> None:
+        self._solver.max_step = min(self.max_step, h_max)
 
     def step(self) -> ScipyStep:
         solver = self._solver

@@ -62,20 +62,29 @@ class TimeLaw:
         """Segment boundaries (including 0 and the duration)."""
         return np.append(self._starts, self.duration)
 
-    def segment_index(self, t: ArrayLike) -> NDArray[np.int64]:
+    def segment_index(self, t: ArrayLike, segment: int | None = None) -> NDArray[np.int64]:
+        """Index of the segment at times ``t`` (at a boundary, the later one), or ``segment``
+        for all of them when given."""
         tt = np.asarray(t, dtype=float)
+        if segment is not None:
+            return np.full(tt.shape, segment, dtype=np.int64)
         idx = np.searchsorted(self._starts, tt, side="right") - 1
         return np.clip(idx, 0, len(self.segments) - 1)
 
-    def pieces(self, t: ArrayLike) -> NDArray[np.int64]:
+    def pieces(self, t: ArrayLike, segment: int | None = None) -> NDArray[np.int64]:
         """Index of the path piece (between stops) at times ``t``."""
         tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
-        return np.array([self.segments[int(i)].piece for i in self.segment_index(tt)], dtype=int)
+        idx = self.segment_index(tt, segment)
+        return np.array([self.segments[int(i)].piece for i in idx], dtype=int)
 
-    def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(s, ṡ, s̈)`` at times ``t`` (clipped to ``[0, duration]``)."""
+    def evaluate(
+        self, t: ArrayLike, segment: int | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(s, ṡ, s̈)`` at times ``t`` (clipped to ``[0, duration]``); with ``segment``, on
+        that segment (extended to ``t`` — the one-sided values at its ends, where the
+        acceleration jumps)."""
         tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
-        idx = self.segment_index(tt)
+        idx = self.segment_index(tt, segment)
         s = np.empty(tt.shape)
         sd = np.empty(tt.shape)
         sdd = np.empty(tt.shape)
