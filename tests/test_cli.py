@@ -96,7 +96,12 @@ def test_solver_options_from_the_file_are_used(tmp_path, capsys) -> None:  # typ
         text = fh.read() + "solver: {rtol: 1e-8, method: dop853}\n"
     problem.write_text(text)
     assert main(["solve", str(problem), "--json", "--no-simulate"]) == 0
-    assert json.loads(capsys.readouterr().out)["options"] == {"rtol": 1e-8, "method": "dop853"}
+    # (scipy's DOP853 has no compiled path)
+    assert json.loads(capsys.readouterr().out)["options"] == {
+        "rtol": 1e-8,
+        "method": "dop853",
+        "implementation": "numpy",
+    }
     assert main(["solve", str(problem), "--json", "--no-simulate", "--rtol", "1e-11"]) == 0
     assert json.loads(capsys.readouterr().out)["options"]["rtol"] == 1e-11  # the flag wins
 
@@ -135,3 +140,24 @@ def test_console_script_runs_without_traceback(tmp_path) -> None:  # type: ignor
         [*cmd, "--version"], check=False, capture_output=True, text=True, timeout=60
     )
     assert version.stdout.startswith("toptrack ")
+
+
+def test_jit_option_selects_the_implementation(capsys, reference) -> None:  # type: ignore[no-untyped-def]
+    """``--jit auto`` (default) solves case (b) on the numpy path (10 steps, within the
+    budget), ``--jit on`` compiled; the same minimum time to round-off; a bad value exits 2."""
+    times = {}
+    for mode in ("auto", "on", "off"):
+        args = ["solve", CASE_B, "--json", "--no-simulate"]
+        assert main([*args] if mode == "auto" else [*args, "--jit", mode]) == 0
+        report = json.loads(capsys.readouterr().out)
+        expected = {"auto": "numpy", "on": "compiled", "off": "numpy"}[mode]
+        if mode == "on" and os.environ.get("TOPTRACK_NO_JIT", "") not in ("", "0"):
+            expected = "numpy"
+        assert report["options"]["implementation"] == expected
+        times[mode] = report["duration"]
+    assert times["auto"] == times["off"]
+    assert times["on"] == pytest.approx(times["off"], rel=1e-12)
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", CASE_B, "--jit", "fast"])
+    assert exc.value.code == 2
+    assert "--jit" in capsys.readouterr().err

@@ -224,3 +224,58 @@ def test_a_round_off_sign_change_in_the_switch_point_search_is_not_a_crash() -> 
     sol = toptrack.solve(problem)
     assert sol.status == "optimal", sol.message
     assert max(sol.checks.relative_violations.values()) <= 1e-9
+
+
+def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``jit="auto"`` takes the numpy path for the seed paper's case (a) (9 accepted steps,
+    within the budget) and the compiled kernel for a spline problem that needs more; each
+    mode's time matches the numpy path's (the reference, as above) to round-off, and the
+    solution says which implementation ran."""
+    from toptrack.solver.jit import AUTO_STEP_BUDGET
+
+    monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
+    paper = paper_problem("a")
+    ref = toptrack.solve(paper, verify=False, jit="off")
+    assert ref.options["implementation"] == "numpy"
+    auto = toptrack.solve(paper, verify=False, jit="auto")
+    assert auto.options["implementation"] == "numpy"
+    assert auto.duration == ref.duration  # the same code path: the same numbers
+    on = toptrack.solve(paper, verify=False, jit="on")
+    assert on.options["implementation"] == "compiled"
+    assert on.duration == pytest.approx(ref.duration, rel=1e-12)
+
+    system, lim = random_arm(2, 1)
+    wp = np.array([[0.0, 0.0], [0.6, -0.3], [0.2, 0.5], [0.9, 0.4], [0.5, 1.0]])
+    problem = toptrack.Problem(
+        system,
+        SplinePath(wp, interpolation="pchip"),
+        [
+            ForceLimit(lim["torque"]),
+            VelocityLimit(lim["velocity"]),
+            AccelerationLimit(lim["acceleration"]),
+        ],
+    )
+    slow = toptrack.solve(problem, verify=False, jit="off")
+    from toptrack.solver import curves
+
+    steps = [0]
+    original = curves._NumpyStepper.step
+
+    def counted(self):  # type: ignore[no-untyped-def]
+        steps[0] += 1
+        return original(self)
+
+    monkeypatch.setattr(curves._NumpyStepper, "step", counted)
+    fast = toptrack.solve(problem, verify=False, jit="auto")
+    # it gave up on the numpy path at the first step over the budget, then ran compiled
+    assert steps[0] == AUTO_STEP_BUDGET + 1
+    assert fast.options["implementation"] == "compiled"
+    assert fast.duration == pytest.approx(slow.duration, rel=1e-12)
+    # (the environment switch still wins over "on")
+    monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    assert toptrack.solve(paper, verify=False).options["implementation"] == "numpy"
+
+
+def test_jit_mode_is_checked() -> None:
+    with pytest.raises(toptrack.InputError, match="jit"):
+        toptrack.solve(paper_problem("a"), jit="fast")

@@ -55,6 +55,14 @@ def _parser() -> argparse.ArgumentParser:
         help="Runge–Kutta pair (default verner98)",
     )
     solve.add_argument(
+        "--jit",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="compiled inner loop: auto (default: the numpy path for problems of up to "
+        "40 integration steps, where loading the compiled kernel, ~0.5 s, would cost more "
+        "than it saves), on, off",
+    )
+    solve.add_argument(
         "--no-simulate",
         action="store_true",
         help="skip the forward simulation of the equations of motion",
@@ -94,7 +102,12 @@ def _solve(args: argparse.Namespace) -> int:
             value = problem.metadata.get(key)
         if value is not None:
             options[key] = value
-    solution = solve(problem, simulate=not args.no_simulate, **options)  # type: ignore[arg-type]
+    solution = solve(
+        problem,
+        simulate=not args.no_simulate,
+        jit=args.jit,
+        **options,  # type: ignore[arg-type]
+    )
     if solution.status == "optimal":
         if args.csv is not None:
             try:

@@ -12,6 +12,7 @@ from .limits.approximation import ChebyshevLimits
 from .limits.base import ProjectedLimits
 from .problem import Problem
 from .solution import Solution
+from .solver.jit import AUTO_STEP_BUDGET, JIT_MODES, BudgetExceeded, implementation
 from .solver.phase_plane import concatenate, solve_phase_plane
 
 __all__ = ["solve"]
@@ -26,6 +27,7 @@ def solve(
     simulate: bool = True,
     points_per_step: int = 100,
     approximate: bool = True,
+    jit: str = "on",
 ) -> Solution:
     """Solve ``problem`` by the seed paper's phase-plane algorithm.
 
@@ -45,6 +47,12 @@ def solve(
         Let the solver evaluate the rows' coefficients from Chebyshev interpolants on each
         smooth stretch of the path, converged to round-off (:mod:`toptrack.limits.approximation`;
         the verification never uses them); ``False`` evaluates the dynamics directly.
+    jit:
+        ``"on"`` (default): the compiled inner loop (numba; ~0.5 s to load once per process,
+        then 3–20× faster); ``"off"``: the numpy path; ``"auto"``: the numpy path unless the
+        problem needs more than :data:`toptrack.solver.jit.AUTO_STEP_BUDGET` integration
+        steps, then the compiled one (for one solve per process, as the command line does).
+        The two agree to round-off; ``solution.options["implementation"]`` says which ran.
     """
     if not isinstance(problem, Problem):
         raise InputError("problem", "must be a toptrack.Problem", type(problem).__name__)
@@ -63,7 +71,28 @@ def solve(
         or points_per_step < 1
     ):
         raise InputError("points_per_step", "must be a positive integer", points_per_step)
+    if jit not in JIT_MODES:
+        raise InputError("jit", f"must be one of {', '.join(JIT_MODES)}", jit)
     start = time.perf_counter()
+    try:
+        auto = jit == "auto" and method == "verner98"  # (DOP853 has no compiled path)
+        compiled = jit == "on" or (jit == "auto" and not auto)
+        budget = AUTO_STEP_BUDGET if auto else None
+        with implementation(compiled=compiled, budget=budget) as usage:
+            result = _solve_pieces(problem, rtol, method, approximate)
+    except BudgetExceeded:  # (jit="auto") a longer problem: start again, compiled
+        with implementation() as usage:
+            result = _solve_pieces(problem, rtol, method, approximate)
+    elapsed = time.perf_counter() - start
+    options: dict[str, Any] = {"rtol": rtol, "method": method, "implementation": usage.name}
+    solution = Solution(problem, result, options, elapsed)
+    if verify and solution.status == "optimal":
+        solution.verify(points_per_step=points_per_step, simulation=simulate)
+    return solution
+
+
+def _solve_pieces(problem: Problem, rtol: float, method: str, approximate: bool) -> Any:
+    """The phase-plane solution of each piece of the path between stops, joined."""
     path = problem.path
     pieces = path.pieces()
     stops = [float(x) for x in path.stops]
@@ -85,10 +114,4 @@ def solve(
         results.append(result)
         if result.status != "optimal":
             break
-    result = results[0] if len(results) == 1 else concatenate(results, stops)
-    elapsed = time.perf_counter() - start
-    options: dict[str, Any] = {"rtol": rtol, "method": method}
-    solution = Solution(problem, result, options, elapsed)
-    if verify and solution.status == "optimal":
-        solution.verify(points_per_step=points_per_step, simulation=simulate)
-    return solution
+    return results[0] if len(results) == 1 else concatenate(results, stops)

@@ -28,7 +28,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from ..integrate.rk import IntegrationFailure, Step, make_stepper
+from ..integrate.scalar import brentq
 from ..limits.base import Coefficients, ProjectedLimits
+from .jit import count_step
 from .rows import acceleration_bounds, row_noise
 
 __all__ = [
@@ -291,7 +293,7 @@ class Curve:
         if self._pack is None:
             steps = self._lookup()[0]
             anchors = [getattr(st, "_node_values", None) for st in steps]
-            from .kernel import jit_enabled
+            from .jit import jit_enabled
 
             if not jit_enabled() or any(a is None for a in anchors):
                 self._pack = False
@@ -516,8 +518,6 @@ def _first_event(step: Step, events: _Events) -> tuple[float, int] | None:
     becomes ``≤ 0`` is refined by Brent's method on the continuous extension.  NaN values
     (states where the path cannot be evaluated) carry no information.
     """
-    from scipy.optimize import brentq
-
     ts = step.theta_nodes()
     g = events.values(step(ts))
     h = step.t1 - step.t0
@@ -803,6 +803,7 @@ class _NumpyStepper(_PieceStepper):
 
     def step(self) -> tuple[Step, tuple[float, int] | None]:
         step = self.stepper.step()
+        count_step(compiled=False)  # (jit="auto": the numpy path's budget)
         self.last_step_size = self.stepper.last_step_size
         return step, _first_event(step, self.ev)
 
@@ -889,6 +890,7 @@ class _KernelStepper(_PieceStepper):
         _, step, h_next, theta, index = self.piece.step(self.t, self.y, self.last_step_size)
         if step is None:
             raise IntegrationFailure("step size collapsed", self.t, self.y)
+        count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
         if self.meet is not None:
             other = _first_event(step, self.meet)
@@ -908,6 +910,10 @@ class _KernelStepper(_PieceStepper):
 def compiled_kernel(limits: ProjectedLimits) -> Any:
     """The compiled kernel of ``limits`` (a :class:`toptrack.solver.kernel.Kernel`, built once
     per object), or ``None``."""
+    from .jit import jit_enabled
+
+    if not jit_enabled():
+        return None
     cached = limits.__dict__.get("_kernel", False)
     if cached is False:
         from .kernel import Kernel

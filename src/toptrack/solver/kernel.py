@@ -10,7 +10,8 @@ This module does the same arithmetic, in the same order of decisions, compiled b
 (``cache=True``: the machine code is kept on disk beside this file, so the one-time compile of
 a few seconds happens once per installation, not per process).  Numba's cache sees changes to
 this file only: the Verner tableau and the Chebyshev–Lobatto anchors are baked into the
-machine code as constants, so after editing :mod:`toptrack.integrate.tableaus` remove
+machine code as constants, and Brent's iteration (:mod:`toptrack.integrate.scalar`) is
+compiled into it, so after editing either of those modules remove
 ``toptrack/solver/__pycache__/kernel.*.nb[ic]`` (or touch this file).  It works on the Chebyshev
 interpolants of :class:`toptrack.limits.approximation.ChebyshevLimits` (evaluated by
 Clenshaw's recurrence) and knows nothing of robots.  Everything that is not per-step
@@ -19,14 +20,14 @@ arithmetic — which row becomes active at an event, why a curve ends, crossings
 :func:`step_scan` once per accepted step.
 
 This module (and numba with it) is imported only when a curve is first integrated, so
-``import toptrack`` stays light; without numba (or with ``TOPTRACK_NO_JIT=1`` in the
-environment) the pure-numpy path is used, with the same results to round-off.
+``import toptrack`` stays light; without numba, with ``TOPTRACK_NO_JIT=1`` in the
+environment, or with ``jit="off"`` (:mod:`toptrack.solver.jit`) the pure-numpy path is used,
+with the same results to round-off.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar, cast
@@ -35,7 +36,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..integrate.rk import Step, barycentric
+from ..integrate.scalar import BRENT_WORK, brent_advance, brent_work
 from ..integrate.tableaus import VERNER98
+from .jit import jit_enabled
 
 __all__ = [
     "KIND_BREAKPOINT",
@@ -50,7 +53,6 @@ __all__ = [
     "first_failure",
     "invert_one",
     "invert_steps",
-    "jit_enabled",
     "mvc_pairs",
     "mvc_point",
     "profile_points",
@@ -91,12 +93,8 @@ def _jit(fn: _F) -> _F:
     return cast(_F, _njit(fn)) if _njit is not None else fn
 
 
-def jit_enabled() -> bool:
-    """Whether the compiled kernels are used: numba is importable and ``TOPTRACK_NO_JIT`` is
-    unset (or ``0``)."""
-    return HAVE_NUMBA and os.environ.get("TOPTRACK_NO_JIT", "") in ("", "0")
-
-
+_brent_work = _jit(brent_work)
+_brent_advance = _jit(brent_advance)
 eps = _EPS
 noise = _NOISE
 tab_a, tab_b, tab_e, tab_c = _TAB_A, _TAB_B, _TAB_E, _TAB_C
@@ -554,57 +552,15 @@ def refine_event(
         return a_th
     if not fb <= 0.0:
         return nan
-    xtol = 4.0 * eps
-    rtl = 4.0 * eps
-    xpre, xcur = a_th, b_th
-    fpre, fcur = fa, fb
-    xblk = 0.0
-    fblk = 0.0
-    spre = 0.0
-    scur = 0.0
-    if fcur == 0.0:
-        return xcur
+    if fb == 0.0:
+        return b_th
+    w = np.empty(BRENT_WORK)
+    _brent_work(w, a_th, b_th, fa, fb, 4.0 * eps, 4.0 * eps)
     for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
-            xblk = xpre
-            fblk = fpre
-            spre = xcur - xpre
-            scur = spre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = 0.5 * (xtol + rtl * abs(xcur))
-        sbis = 0.5 * (xblk - xcur)
-        if fcur == 0.0 or abs(sbis) < delta:
+        if _brent_advance(w):
             break
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0.0 else -delta
-        fcur = f(xcur)
-    return xcur
+        w[4] = f(w[1])
+    return float(w[1])
 
 
 @_jit

@@ -159,10 +159,14 @@ def _first_failure(qa: FloatArray, qb: FloatArray, qc: FloatArray) -> FloatArray
 
 def _compiled_mvc() -> Any:
     """The compiled closed form of the MVC (:func:`toptrack.solver.kernel.mvc_pairs`), or
-    ``None`` (no numba, or ``TOPTRACK_NO_JIT``)."""
-    from .kernel import jit_enabled, mvc_pairs
+    ``None`` (the numpy path: :func:`toptrack.solver.jit.jit_enabled`)."""
+    from .jit import jit_enabled
 
-    return mvc_pairs if jit_enabled() else None
+    if not jit_enabled():
+        return None
+    from .kernel import mvc_pairs
+
+    return mvc_pairs
 
 
 def max_velocity(co: Coefficients) -> MaxVelocity:
