@@ -88,6 +88,9 @@ def test_paper_command_prints_the_comparison_and_writes_figures(  # type: ignore
     assert rows["(b) minimum time t1 [s]"][-2:] == ["1.069", f"{reference['b']:.6f}"]
     assert "contradicts" in text
     assert sorted(os.listdir(outdir)) == ["paper_case_a.png", "paper_case_b.png"]
+    # the compiled kernel prints the same table (the times agree to ~1e-12)
+    assert main(["paper", "--no-plots", "--jit", "on"]) == 0
+    assert capsys.readouterr().out == text.split("\nfigures: ")[0] + "\n"
 
 
 def test_solver_options_from_the_file_are_used(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]

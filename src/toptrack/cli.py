@@ -54,14 +54,12 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="Runge–Kutta pair (default verner98)",
     )
-    solve.add_argument(
-        "--jit",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="compiled inner loop: auto (default: the numpy path for problems of up to "
-        "40 integration steps, where loading the compiled kernel, ~0.5 s, would cost more "
-        "than it saves), on, off",
+    jit_help = (
+        "compiled inner loop: auto (default: the numpy path for problems of up to 40 "
+        "integration steps, where loading the compiled kernel, ~0.5 s, would cost more than "
+        "it saves), on, off"
     )
+    solve.add_argument("--jit", choices=("auto", "on", "off"), default="auto", help=jit_help)
     solve.add_argument(
         "--no-simulate",
         action="store_true",
@@ -75,6 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     paper.add_argument("--json", action="store_true", help="print one JSON object")
     paper.add_argument("--no-plots", action="store_true", help="do not draw the figures")
+    paper.add_argument("--jit", choices=("auto", "on", "off"), default="auto", help=jit_help)
     return parser
 
 
@@ -145,7 +144,7 @@ def _paper(args: argparse.Namespace) -> int:
             raise InputError("--outdir", "its parent directory does not exist", outdir)
         if os.path.exists(outdir) and not os.path.isdir(outdir):
             raise InputError("--outdir", "exists and is not a directory", outdir)
-    text, report = run_paper(outdir)
+    text, report = run_paper(outdir, jit=args.jit)
     if args.json:
         print(json.dumps(report, indent=2, allow_nan=False))
     else:

@@ -85,15 +85,18 @@ def _stretches(solution: Solution) -> list[tuple[float, float, str]]:
     return out
 
 
-def run_paper(outdir: str | None = None, *, rtol: float = 1e-10) -> tuple[str, dict[str, Any]]:
+def run_paper(
+    outdir: str | None = None, *, rtol: float = 1e-10, jit: str = "on"
+) -> tuple[str, dict[str, Any]]:
     """Solve both cases; return a printable table and a JSON-able report.  With ``outdir``,
-    write the figures there (``paper_case_a.png``, ``paper_case_b.png``)."""
+    write the figures there (``paper_case_a.png``, ``paper_case_b.png``).  ``jit`` as in
+    :func:`toptrack.solve`."""
     from .optimize import solve
 
     cases = {
         c: PaperCase(
             c,
-            solve(paper_problem(c), rtol=rtol),
+            solve(paper_problem(c), rtol=rtol, jit=jit),
             [],
         )
         for c in ("a", "b")
