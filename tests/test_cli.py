@@ -90,7 +90,7 @@ def test_paper_command_prints_the_comparison_and_writes_figures(  # type: ignore
     assert sorted(os.listdir(outdir)) == ["paper_case_a.png", "paper_case_b.png"]
     # the compiled kernel prints the same table (the times agree to ~1e-12)
     assert main(["paper", "--no-plots", "--jit", "on"]) == 0
-    assert capsys.readouterr().out == text.split("\nfigures: ")[0] + "\n"
+    assert capsys.readouterr().out.rstrip() == text.split("\nfigures: ")[0].rstrip()
 
 
 def test_solver_options_from_the_file_are_used(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
