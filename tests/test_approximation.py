@@ -140,3 +140,5 @@ def test_chebyshev_coefficients_are_the_type_two_dct(n: int) -> None:
     assert np.max(np.abs(coef - ref)) <= 1e-14 * max(1.0, np.sqrt(n))
     # (the cos(j·arccos x) evaluation loses ~n ε near x = ±1 on non-decaying coefficients)
     assert np.max(np.abs(_chebyshev_sum(coef, _cheb_points(n)) - v)) <= 1e-13 * n
+    # one column given as a vector: the same numbers, as a vector
+    np.testing.assert_array_equal(_cheb_coefficients(v[:, 0]), coef[:, 0])

@@ -152,3 +152,31 @@ def test_random_dynamics_against_the_fine_grid(n: int, seed: int) -> None:
         )
     )
     agree(sol, value, err)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("jit", ["on", "off"])
+def test_a_curve_stopped_by_one_curve_can_pass_below_another(jit: str) -> None:
+    """A random 3-DOF arm under torque limits on a PCHIP path (four singular points, three
+    knots).  Two backward curves from s ≈ 0.748 (a singular point) and s = 0.75 (a knot) run
+    within 2e-4 of each other; the forward curve from the singular point at s ≈ 0.502 was
+    integrated before the lower of the two existed, so it stopped at the upper one after
+    passing below the lower.  The envelope must switch where it crosses the lower one (it
+    used to end the forward curve's piece at its stop: "the profile is discontinuous at
+    s = 0.6518"), in both implementations."""
+    from models import random_arm
+
+    system, lim = random_arm(3, 2)
+    path = SplinePath(np.random.default_rng(2).uniform(-1.0, 1.0, (5, 3)), interpolation="pchip")
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = path.evaluate(s)
+        m = system._m(q)  # the model's own closed forms (tests/models.py)
+        a_t = np.einsum("nij,nj->ni", m, dq)
+        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
+        return a_t, b_t, system._g(q)
+
+    value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]), jit=jit)
+    agree(sol, value, err)
+    assert sum(p.kind == "singular" for p in sol.result.switch_points) >= 4

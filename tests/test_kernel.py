@@ -274,6 +274,22 @@ def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.Monke
     # (the environment switch still wins over "on")
     monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
     assert toptrack.solve(paper, verify=False).options["implementation"] == "numpy"
+    # and makes "auto" the numpy path at once: no 40-step attempt solved again
+    steps[0] = 0
+    again = toptrack.solve(problem, verify=False, jit="auto")
+    assert again.options["implementation"] == "numpy"
+    assert again.duration == slow.duration
+    counted_off = steps[0]
+    steps[0] = 0
+    toptrack.solve(problem, verify=False, jit="off")
+    assert counted_off == steps[0] > AUTO_STEP_BUDGET
+    monkeypatch.delenv("TOPTRACK_NO_JIT")
+    # DOP853 steps in numpy: "auto" runs no compiled code; "on" compiles the MVC search
+    dop_auto = toptrack.solve(paper, verify=False, jit="auto", method="dop853")
+    assert dop_auto.options["implementation"] == "numpy"
+    dop_on = toptrack.solve(paper, verify=False, jit="on", method="dop853")
+    assert dop_on.options["implementation"] == "compiled+numpy"
+    assert dop_on.duration == pytest.approx(dop_auto.duration, rel=1e-11)
 
 
 def test_jit_mode_is_checked() -> None:

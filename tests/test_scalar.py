@@ -42,6 +42,8 @@ def test_brentq_errors() -> None:
         brentq(lambda x: math.nan if 0.2 < x < 0.8 else x - 0.5, 0.0, 1.0)
     with pytest.raises(ValueError, match="xtol"):
         brentq(lambda x: x, -1.0, 1.0, xtol=0.0)
+    with pytest.raises(ValueError, match="different signs"):  # (f(a)·f(b) underflows to 0)
+        brentq(lambda x: 1e-170, 0.0, 1.0)
     with pytest.raises(RuntimeError, match="converge"):
         brentq(lambda x: x - 1e-3, -1.0, 1.0, xtol=1e-300, maxiter=2)
 
@@ -66,3 +68,18 @@ def test_minimize_bounded(case: int) -> None:
     ref = minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": 1e-10})
     assert x == pytest.approx(float(ref.x), abs=1e-7)
     assert fx <= float(ref.fun) + 1e-14 * max(1.0, abs(float(ref.fun)))
+
+
+def test_minimize_bounded_counts_evaluations_as_scipy() -> None:
+    calls = [0]
+
+    def f(x: float) -> float:
+        calls[0] += 1
+        return math.cos(3.0 * x) + 0.1 * x
+
+    minimize_bounded(f, 0.0, 10.0, xatol=1e-14, maxiter=8)  # (12 needed: the cap binds)
+    ours, calls[0] = calls[0], 0
+    options = {"maxiter": 8, "xatol": 1e-14}
+    ref = minimize_scalar(f, bounds=(0.0, 10.0), method="bounded", options=options)
+    assert ours == calls[0] == int(ref.nfev) == 8
+    assert minimize_bounded(f, 2.0, 2.0) == (2.0, f(2.0))

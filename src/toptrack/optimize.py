@@ -12,7 +12,13 @@ from .limits.approximation import ChebyshevLimits
 from .limits.base import ProjectedLimits
 from .problem import Problem
 from .solution import Solution
-from .solver.jit import AUTO_STEP_BUDGET, JIT_MODES, BudgetExceeded, implementation
+from .solver.jit import (
+    AUTO_STEP_BUDGET,
+    JIT_MODES,
+    BudgetExceeded,
+    could_compile,
+    implementation,
+)
 from .solver.phase_plane import concatenate, solve_phase_plane
 
 __all__ = ["solve"]
@@ -75,8 +81,9 @@ def solve(
         raise InputError("jit", f"must be one of {', '.join(JIT_MODES)}", jit)
     start = time.perf_counter()
     try:
-        auto = jit == "auto" and method == "verner98"  # (DOP853 has no compiled path)
-        compiled = jit == "on" or (jit == "auto" and not auto)
+        # "auto" is "off" where nothing could be compiled: no numba, or DOP853's stepping
+        auto = jit == "auto" and method == "verner98" and could_compile()
+        compiled = jit == "on"
         budget = AUTO_STEP_BUDGET if auto else None
         with implementation(compiled=compiled, budget=budget) as usage:
             result = _solve_pieces(problem, rtol, method, approximate)

@@ -191,9 +191,10 @@ def cartesian_deviation(path: Path, q: FloatArray) -> dict[str, float] | None:
 _CONTROL_DEPTH = 4
 """Halvings of a segment before a stretch of the controls is evaluated directly instead (a
 segment is one step of a smooth curve: its controls are polynomial to round-off at once)."""
-_CONTROL_NOISE = 1e-8
-"""Largest scatter of the trajectory's own values (relative to the largest control of its
-kind) that an interpolant is accepted at when halving no longer reduces its error."""
+_CONTROL_NOISE = 1e3
+"""Largest scatter of the trajectory's own values, in multiples of the tolerance (relative to
+the largest control of its kind), that an interpolant is accepted at when halving no longer
+reduces its error (round-off of the inverse dynamics on a very short step reaches ~1e-10)."""
 
 
 class _Controls:
@@ -210,8 +211,9 @@ class _Controls:
     or velocities) on the segment.  Otherwise it is halved: the truncation error of a
     degree-16 interpolant then falls ~10⁵-fold, so an error that falls less than 8-fold is
     the values' own scatter (round-off of the inverse dynamics on a very short step, for
-    instance) and is accepted if below :data:`_CONTROL_NOISE`; past :data:`_CONTROL_DEPTH`
-    halvings (a jump) the trajectory is evaluated directly at each right-hand side.  Each
+    instance) and is accepted if below :data:`_CONTROL_NOISE` ``× tol``; past
+    :data:`_CONTROL_DEPTH` halvings (a jump, a kink) the trajectory is evaluated directly at
+    each right-hand side.  Each
     segment is evaluated on its own side of its ends (the forces jump at a switch).
     """
 
@@ -238,7 +240,7 @@ class _Controls:
                     scale = np.repeat([np.max(size[:n]), np.max(size[n:])], n)
                 miss = np.abs(barycentric(nodes, a, b - a, a + mid * (b - a)) - check)
                 err = float(np.max(miss / scale[:, None]))
-                noise = depth > 0 and err > parent / 8 and err <= _CONTROL_NOISE
+                noise = depth > 0 and err > parent / 8 and err <= _CONTROL_NOISE * tol
                 if err <= tol or noise or depth >= _CONTROL_DEPTH:
                     pieces.append((a, b - a, k, nodes if err <= tol or noise else None))
                 else:

@@ -110,12 +110,14 @@ def brentq(
     if not (rtol >= 4 * _EPS):
         raise ValueError(f"rtol must be at least 4 ε, got {rtol!r}")
     fa, fb = float(f(a)), float(f(b))
-    if fa * fb > 0 or math.isnan(fa) or math.isnan(fb):
-        raise ValueError(f"f(a) = {fa!r} and f(b) = {fb!r} must have different signs")
+    if math.isnan(fa) or math.isnan(fb):
+        raise ValueError(f"f(a) = {fa!r}, f(b) = {fb!r}: Brent's method cannot start on NaN")
     if fa == 0.0:
         return float(a)
     if fb == 0.0:
         return float(b)
+    if (fa < 0.0) == (fb < 0.0):  # (not fa·fb > 0, which underflows)
+        raise ValueError(f"f(a) = {fa!r} and f(b) = {fb!r} must have different signs")
     w = [0.0] * BRENT_WORK
     brent_work(w, float(a), float(b), fa, fb, float(xtol), float(rtol))
     for _ in range(maxiter):
@@ -132,9 +134,10 @@ def minimize_bounded(
     f: Callable[[float], float], a: float, b: float, xatol: float = 1e-5, maxiter: int = 500
 ) -> tuple[float, float]:
     """A local minimizer ``x`` of ``f`` on ``[a, b]`` and ``f(x)``, by Brent's method (golden
-    sections and parabolic steps) to ``xatol``; ``f`` is evaluated inside ``(a, b)`` only."""
-    if not a < b:
-        raise ValueError(f"the bounds must satisfy a < b, got {a!r}, {b!r}")
+    sections and parabolic steps) to ``xatol``, with at most ``maxiter`` evaluations of ``f``,
+    all inside ``(a, b)`` (at ``a`` itself when ``a == b``)."""
+    if a > b:
+        raise ValueError(f"the bounds must satisfy a <= b, got {a!r}, {b!r}")
     sqrt_eps = math.sqrt(2.2e-16)  # (scipy's constant)
     golden = 0.5 * (3.0 - math.sqrt(5.0))
     fulc = a + golden * (b - a)
@@ -146,7 +149,7 @@ def minimize_bounded(
     xm = 0.5 * (a + b)
     tol1 = sqrt_eps * abs(xf) + xatol / 3.0
     tol2 = 2.0 * tol1
-    for _ in range(maxiter):
+    for _ in range(maxiter - 1):  # (maxiter evaluations of f in all, as scipy's maxfun)
         if abs(xf - xm) <= (tol2 - 0.5 * (b - a)):
             break
         golden_step = True

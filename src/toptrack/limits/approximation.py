@@ -44,7 +44,7 @@ def _cheb_coefficients(values: FloatArray) -> FloatArray:
     scipy.fft costs ~0.2 s to import)."""
     n = values.shape[0]
     v = np.concatenate([values[::2], values[1::2][::-1]], axis=0)
-    twiddle = np.exp(-0.5j * np.pi * np.arange(n) / n)[:, None]
+    twiddle = np.exp(-0.5j * np.pi * np.arange(n) / n).reshape((n,) + (1,) * (values.ndim - 1))
     coef: FloatArray = (2.0 / n) * np.real(twiddle * np.fft.fft(v, axis=0))
     coef[0] /= 2.0
     return coef

@@ -293,11 +293,12 @@ class Curve:
         if self._pack is None:
             steps = self._lookup()[0]
             anchors = [getattr(st, "_node_values", None) for st in steps]
-            from .jit import jit_enabled
+            from .jit import jit_enabled, note_compiled
 
             if not jit_enabled() or any(a is None for a in anchors):
                 self._pack = False
             else:
+                note_compiled()
                 self._pack = (
                     np.ascontiguousarray(np.stack([a() for a in anchors])),  # type: ignore[misc]
                     np.array([st.t0 for st in steps], dtype=float),
@@ -920,6 +921,10 @@ def compiled_kernel(limits: ProjectedLimits) -> Any:
 
         cached = Kernel.create(limits)
         limits.__dict__["_kernel"] = cached
+    if cached is not None:
+        from .jit import note_compiled
+
+        note_compiled()
     return cached
 
 

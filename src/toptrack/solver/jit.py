@@ -17,6 +17,7 @@ This module does not import numba; the kernel is imported when first used.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -28,9 +29,11 @@ __all__ = [
     "JIT_MODES",
     "BudgetExceeded",
     "Usage",
+    "could_compile",
     "count_step",
     "implementation",
     "jit_enabled",
+    "note_compiled",
 ]
 
 JIT_MODES = ("on", "off", "auto")
@@ -53,6 +56,8 @@ class Usage:
 
     numpy_steps: int = 0
     compiled_steps: int = 0
+    compiled_calls: int = 0
+    """Other uses of compiled code (the MVC of the switch-point search, curve inversions)."""
     compiled: bool = True
     """Whether the compiled kernel may be used."""
     budget: int | None = None
@@ -60,9 +65,12 @@ class Usage:
 
     @property
     def name(self) -> str:
-        """``"compiled"``, ``"numpy"``, ``"compiled+numpy"`` or ``"none"`` (no step)."""
-        used = [k for k, n in (("compiled", self.compiled_steps), ("numpy", self.numpy_steps)) if n]
-        return "+".join(used) or "none"
+        """``"compiled"``, ``"numpy"`` or ``"compiled+numpy"`` (compiled code, e.g. the MVC,
+        alongside numpy stepping: ``method="dop853"`` or ``approximate=False``)."""
+        compiled = self.compiled_steps + self.compiled_calls > 0
+        if compiled and self.numpy_steps:
+            return "compiled+numpy"
+        return "compiled" if compiled else "numpy"
 
 
 _STATE: ContextVar[Usage | None] = ContextVar("toptrack_jit_usage", default=None)
@@ -92,6 +100,21 @@ def jit_enabled() -> bool:
     from . import kernel
 
     return kernel.HAVE_NUMBA
+
+
+def could_compile() -> bool:
+    """Whether the compiled kernel could be used at all (numba installed, ``TOPTRACK_NO_JIT``
+    unset), without importing numba."""
+    if os.environ.get("TOPTRACK_NO_JIT", "") not in ("", "0"):
+        return False
+    return importlib.util.find_spec("numba") is not None
+
+
+def note_compiled() -> None:
+    """Count a use of compiled code other than a step."""
+    usage = _STATE.get()
+    if usage is not None:
+        usage.compiled_calls += 1
 
 
 def count_step(compiled: bool) -> None:

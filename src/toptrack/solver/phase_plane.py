@@ -419,17 +419,20 @@ def _envelope(
             m0, m1 = 0.5 * (pts[i] + pts[i + 1]), 0.5 * (pts[i + 1] + pts[i + 2])
             la, ha = spans[best[i]]
             lb, hb = spans[best[i + 1]]
-            if la <= m0 and m1 <= ha and lb <= m0 and m1 <= hb:  # both cover: a crossing
+            # where both cover: a crossing, also when one of them ends inside (a curve that
+            # stopped at another one may have passed below a third, integrated after it)
+            x0, x1 = max(m0, la, lb), min(m1, ha, hb)
+            if x0 < x1:
 
                 def diff(x: float, ca: Curve = ca, cb: Curve = cb) -> float:
                     return float(
                         ca.velocity_at(np.array([x]))[0] - cb.velocity_at(np.array([x]))[0]
                     )
 
-                d0, d1 = diff(m0), diff(m1)
+                d0, d1 = diff(x0), diff(x1)
                 if d0 < 0 < d1:
                     end = float(
-                        brentq(diff, m0, m1, xtol=4 * _EPS * max(abs(m0), tol), rtol=4 * _EPS)
+                        brentq(diff, x0, x1, xtol=4 * _EPS * max(abs(x0), tol), rtol=4 * _EPS)
                     )
         pieces.append((best[i], start, end))
         start = end

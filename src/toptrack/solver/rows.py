@@ -160,12 +160,13 @@ def _first_failure(qa: FloatArray, qb: FloatArray, qc: FloatArray) -> FloatArray
 def _compiled_mvc() -> Any:
     """The compiled closed form of the MVC (:func:`toptrack.solver.kernel.mvc_pairs`), or
     ``None`` (the numpy path: :func:`toptrack.solver.jit.jit_enabled`)."""
-    from .jit import jit_enabled
+    from .jit import jit_enabled, note_compiled
 
     if not jit_enabled():
         return None
     from .kernel import mvc_pairs
 
+    note_compiled()
     return mvc_pairs
 
 
