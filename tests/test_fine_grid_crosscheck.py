@@ -180,3 +180,31 @@ def test_a_curve_stopped_by_one_curve_can_pass_below_another(jit: str) -> None:
     sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]), jit=jit)
     agree(sol, value, err)
     assert sum(p.kind == "singular" for p in sol.result.switch_points) >= 4
+
+
+@pytest.mark.slow
+def test_a_singular_point_just_beside_a_knot() -> None:
+    """A random 4-DOF arm (one joint held) under torque limits on a PCHIP path: the inertia
+    of Q4 changes sign 1.05e-6 after the knot at s = 0.25.  That root is the singular point;
+    it used to be found twice — once as a sign change across the knot, once beside it, with
+    a central difference straddling the jump of q″ there (slope −625 instead of ~0.2) — and
+    the solve failed "the profile is discontinuous at s = 0.250001"."""
+    from models import random_arm
+
+    system, lim = random_arm(4, 0)
+    wp = np.random.default_rng(100).uniform(-1.0, 1.0, (5, 4))
+    wp[:, 2] = 0.3
+    path = SplinePath(wp, interpolation="pchip")
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = path.evaluate(s)
+        m = system._m(q)  # the model's own closed forms (tests/models.py)
+        a_t = np.einsum("nij,nj->ni", m, dq)
+        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
+        return a_t, b_t, system._g(q)
+
+    value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
+    agree(sol, value, err)
+    near = [p for p in sol.result.switch_points if p.kind == "singular" and abs(p.s - 0.25) < 1e-4]
+    assert len(near) == 1 and 0 < near[0].s - 0.25 < 2e-6

@@ -192,13 +192,33 @@ def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPat
     s = np.linspace(path.s_start, path.s_end, 2001)
     fast = boundary_profile(limits, s)
     monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
-    limits.__dict__.pop("_kernel", None)
     slow = boundary_profile(limits, s)
     np.testing.assert_allclose(fast.mvc_acc, slow.mvc_acc, rtol=1e-12)
     np.testing.assert_allclose(fast.vlc, slow.vlc, rtol=1e-12)
     assert np.mean(np.all(fast.pair == slow.pair, axis=1)) > 0.999  # (ties at round-off)
     assert np.array_equal(fast.vrow, slow.vrow)
     assert np.any(fast.mvc_acc < fast.vlc) and np.any(fast.mvc_acc > fast.vlc)  # both parts
+
+    # the MVC of a few rows alone (the kink search) is the numpy closed form on those rows
+    from toptrack.solver.curves import compiled_kernel
+
+    monkeypatch.delenv("TOPTRACK_NO_JIT")
+    k = compiled_kernel(limits)
+    co = limits.evaluate(s)  # (numpy's closed form below: rows.max_velocity, jit off)
+    for subset in (np.array([0, 4]), np.array([1, 2, 5]), np.array([2, 3])):
+        acc, pair = np.empty(s.size), np.empty((s.size, 2), dtype=np.int64)
+        kernel.profile_rows(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, subset, s, acc, pair)
+        sub = Coefficients(
+            *(getattr(co, f)[:, subset] for f in ("a", "b", "c", "d", "lo", "hi")),
+            co.e[:, :0], co.elo[:, :0], co.ehi[:, :0], co.ed[:, :0],
+        )  # fmt: skip
+        monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+        ref = rows.max_velocity(sub)
+        monkeypatch.delenv("TOPTRACK_NO_JIT")
+        np.testing.assert_allclose(acc, ref.acceleration, rtol=1e-12)
+        finite = np.isfinite(ref.acceleration)
+        assert np.mean(finite) > 0.5
+        assert np.mean(np.all(pair[finite] == subset[ref.pair[finite]], axis=1)) > 0.999
 
 
 def test_a_round_off_sign_change_in_the_switch_point_search_is_not_a_crash() -> None:

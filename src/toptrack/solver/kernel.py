@@ -56,6 +56,7 @@ __all__ = [
     "mvc_pairs",
     "mvc_point",
     "profile_points",
+    "profile_rows",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -1059,6 +1060,51 @@ def profile_points(
                 row = j
         vel[p] = best
         vrow[p] = row if math.isfinite(best) else -1
+
+
+@_jit
+def profile_rows(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    rows: IntArray,
+    s: FloatArray,
+    acc: FloatArray,
+    pair: IntArray,
+) -> None:
+    """The acceleration MVC of the rows ``rows`` alone at each ``s`` and the pair of them that
+    sets it (global row indices): :func:`profile_points` restricted to a few rows, for
+    locating the change between two known pairs (the others are not evaluated)."""
+    q = rows.size
+    cols = np.empty(4 * q, dtype=np.int64)
+    for i in range(q):
+        for f in range(4):
+            cols[f * q + i] = f * m + rows[i]
+    co = np.empty(4 * q)
+    a = np.empty((1, q))
+    b = np.empty((1, q))
+    c = np.empty((1, q))
+    d = np.empty((1, q))
+    lo2 = np.empty((1, q))
+    hi2 = np.empty((1, q))
+    work = np.empty((7, q))
+    for i in range(q):
+        lo2[0, i] = lo[rows[i]]
+        hi2[0, i] = hi[rows[i]]
+    for p in range(s.size):
+        columns(edges, coef, ndeg, s[p], cols, co)
+        for i in range(q):
+            a[0, i] = co[i]
+            b[0, i] = co[q + i]
+            c[0, i] = co[2 * q + i]
+            d[0, i] = co[3 * q + i]
+        best, bj, bk = mvc_point(a, b, c, d, lo2, hi2, 0, work)
+        acc[p] = best
+        pair[p, 0] = rows[bj] if bj >= 0 else -1
+        pair[p, 1] = rows[bk] if bk >= 0 else -1
 
 
 @_jit

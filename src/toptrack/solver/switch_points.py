@@ -437,28 +437,33 @@ def _singular_points(
     for k in range(limits.m):
         a = co.a[:, k]
         roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
-        if bps.size:
-            flips = np.sign(a_lo[:, k]) * np.sign(a_hi[:, k]) < 0
-            big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound[k], 1e-300)
-            roots += [float(x) for x in bps[flips & (big > noise)]]
         crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
 
         def a_k(x: float, k: int = k) -> float:
             return float(safe_evaluate(limits, np.array([x])).a[0, k])
 
-        for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]:
-            roots.append(
-                _root(
-                    a_k,
-                    float(grid[i]),
-                    float(grid[i + 1]),
-                    4 * _EPS * max(abs(grid[i]), length),
-                )
-            )
+        off_knot = [
+            _root(a_k, float(grid[i]), float(grid[i + 1]), 4 * _EPS * max(abs(grid[i]), length))
+            for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]
+        ]
+        roots += off_knot
+        at_knots: list[float] = []
+        if bps.size:
+            flips = np.sign(a_lo[:, k]) * np.sign(a_hi[:, k]) < 0
+            big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound[k], 1e-300)
+            at_knots = [float(x) for x in bps[flips & (big > noise)]]
+            roots += at_knots  # (after the roots beside knots: see below)
+        found: list[float] = []  # roots off a knot that are singular points
         for root in roots:
             if not s_start + 2 * h < root < s_end - 2 * h:
                 continue
-            if any(abs(root - x) <= 1e-9 * length for x in cusps):
+            # at a cusp every row's a vanishes: a root within the difference stencil of one
+            # is the cusp itself (found off it to the root's conditioning), handled there
+            if any(abs(root - x) <= 2 * h for x in cusps):
+                continue
+            # a sign change across a knot that a singular point just beside it explains is
+            # that point (a is continuous on a C¹ path; only b = M q″ + … jumps at a knot)
+            if root in at_knots and any(1e-9 * length < abs(root - y) <= 2 * h for y in found):
                 continue
             knots = limits.breakpoints[np.abs(limits.breakpoints - root) <= 1e-9 * length]
             if knots.size:  # on a knot, where b (q″) jumps: one-sided
@@ -470,20 +475,32 @@ def _singular_points(
             v = float(prof.value[0])
             if not (np.isfinite(v) and v > 0):
                 continue
-            c3 = safe_evaluate(limits, np.array([root - h, root, root + h]))
+            # the derivatives along the path: central differences, or one-sided (second
+            # order, away from it) beside a knot, where b = M q″ + … jumps
+            near = limits.breakpoints[np.abs(limits.breakpoints - root) < 2 * h]
+            side = 0.0 if not near.size else (1.0 if root > near[0] else -1.0)
+            if side:
+                c3 = safe_evaluate(limits, root + side * h * np.array([0.0, 1.0, 2.0]))
+            else:
+                c3 = safe_evaluate(limits, np.array([root - h, root, root + h]))
+            at = 0 if side else 1
             # the MVC there must be the row's own static bound, b v² + d v + c = lo or hi
-            b1, c1, d1 = float(c3.b[1, k]), float(c3.c[1, k]), float(c3.d[1, k])
+            b1, c1, d1 = float(c3.b[at, k]), float(c3.c[at, k]), float(c3.d[at, k])
             static = b1 * v * v + d1 * v + c1
             scale = abs(b1 * v * v) + abs(d1 * v) + abs(c1) + 1e-300
             if min(abs(static - limits.hi[k]), abs(static - limits.lo[k])) > 1e-6 * scale:
                 continue
             row = [getattr(c3, f)[:, k] for f in ("a", "b", "c", "d")]
-            da, db, dc, dd = ((r[2] - r[0]) / (2 * h) for r in row)
-            b0, d0 = float(row[1][1]), float(row[3][1])
+            if side:
+                da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
+            else:
+                da, db, dc, dd = ((r[2] - r[0]) / (2 * h) for r in row)
+            b0, d0 = float(row[1][at]), float(row[3][at])
             denom = da / 2 + b0 + d0 / (2 * v)
             if denom == 0:
                 continue
             xp = -(db * v * v + dd * v + dc) / denom
+            found.append(root)
             out.append(
                 SwitchPoint(
                     root, v, "singular", f"a of {limits.names[k]} vanishes", sdd=float(xp / 2)
@@ -578,10 +595,36 @@ def find_switch_points(
     kinks = both_acc & ~same_pair
     vkinks = both_vel & (prof.vrow[:-1] != prof.vrow[1:])
     transitions = acc_binding[:-1] != acc_binding[1:]
+    kernel = compiled_kernel(limits)
+
+    def kink(i: int) -> float:
+        """Where the pair setting the MVC changes between ``grid[i]`` and ``grid[i + 1]``:
+        bisected on the MVC of the (at most four) rows of the two pairs alone, which is
+        checked on every pair either side of the result; else on every pair."""
+        a, b = float(grid[i]), float(grid[i + 1])
+        if kernel is not None:
+            from .kernel import profile_rows
+
+            rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
+            if rows.min() >= 0:
+                k = kernel
+
+                def few_key(x: FloatArray) -> NDArray[Any]:
+                    acc, pair = np.empty(x.size), np.empty((x.size, 2), dtype=np.int64)
+                    profile_rows(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, rows, x, acc, pair)
+                    return np.asarray(pair[:, 0] * (limits.m + 1) + pair[:, 1])
+
+                x = _bisect(few_key, a, b)
+                delta = 64 * _EPS * max(abs(x), length)
+                ends = np.array([max(x - delta, a), min(x + delta, b)])
+                if np.array_equal(pair_key(ends), few_key(ends)):
+                    return x
+        return _bisect(pair_key, a, b)
+
     for i in np.nonzero(kinks | vkinks | transitions)[0]:
         a, b = float(grid[i]), float(grid[i + 1])
         if kinks[i]:
-            add(_bisect(pair_key, a, b), "kink")
+            add(kink(int(i)), "kink")
         if vkinks[i]:
             add(_bisect(vrow_key, a, b), "velocity kink")
         if transitions[i]:
