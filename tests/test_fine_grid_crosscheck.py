@@ -208,3 +208,29 @@ def test_a_singular_point_just_beside_a_knot() -> None:
     agree(sol, value, err)
     near = [p for p in sol.result.switch_points if p.kind == "singular" and abs(p.s - 0.25) < 1e-4]
     assert len(near) == 1 and 0 < near[0].s - 0.25 < 2e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("n", "seed"), [(3, 23), (2, 28)])
+def test_a_round_off_root_beside_a_pchip_knot_is_on_the_knot(n: int, seed: int) -> None:
+    """PCHIP puts q′_j = 0 exactly at a knot where joint j turns: next to it the row
+    a_j = q′_j of an acceleration limit is round-off, and the root search lands 1–2e-9 off the
+    knot.  That root is the knot's own singular point (one-sided on each side); taken as a
+    separate one it got a slope from a double zero (s̈ ≈ 1e16) and started a curve at ṡ = 0
+    (a review found both cases failing after the one-sided differences beside knots)."""
+    from models import random_arm
+
+    system, lim = random_arm(n, seed)
+    path = SplinePath(
+        np.random.default_rng(1000 * seed + 10 * n + 1).uniform(-1.0, 1.0, (5, n)),
+        interpolation="pchip",
+    )
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        _, dq, ddq = path.evaluate(s)
+        return dq, ddq, np.zeros_like(dq)
+
+    amax = lim["acceleration"]
+    value, err = extrapolated_time(rows, -amax, amax, 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(system, path, [AccelerationLimit(amax)]))
+    agree(sol, value, err)

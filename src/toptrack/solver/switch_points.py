@@ -454,19 +454,31 @@ def _singular_points(
             at_knots = [float(x) for x in bps[flips & (big > noise)]]
             roots += at_knots  # (after the roots beside knots: see below)
         found: list[float] = []  # roots off a knot that are singular points
+        done_knots: list[float] = []  # knots whose one-sided singular points are made
         for root in roots:
             if not s_start + 2 * h < root < s_end - 2 * h:
                 continue
-            # at a cusp every row's a vanishes: a root within the difference stencil of one
-            # is the cusp itself (found off it to the root's conditioning), handled there
-            if any(abs(root - x) <= 2 * h for x in cusps):
+            if any(abs(root - x) <= 1e-9 * length for x in cusps):
                 continue
             # a sign change across a knot that a singular point just beside it explains is
             # that point (a is continuous on a C¹ path; only b = M q″ + … jumps at a knot)
             if root in at_knots and any(1e-9 * length < abs(root - y) <= 2 * h for y in found):
                 continue
             knots = limits.breakpoints[np.abs(limits.breakpoints - root) <= 1e-9 * length]
+            if not knots.size:
+                # a root beside a knot where the row's a is round-off between them (q′_j = 0
+                # at a PCHIP knot, the root found off it by noise) is on the knot
+                near = limits.breakpoints[np.abs(limits.breakpoints - root) < 2 * h]
+                near = near[[not any(abs(x - c) <= 1e-9 * length for c in cusps) for x in near]]
+                if near.size:  # (at a cusp every a is round-off: the cusp handles it)
+                    toward = float(np.nextafter(near[0], root))
+                    a_there = float(safe_evaluate(limits, np.array([toward])).a[0, k])
+                    if abs(a_there) <= noise * bound[k]:
+                        knots = near[:1]
             if knots.size:  # on a knot, where b (q″) jumps: one-sided
+                if float(knots[0]) in done_knots:
+                    continue
+                done_knots.append(float(knots[0]))
                 point = _knot_singular(limits, float(knots[0]), k, h)
                 if point is not None:
                     out.append(point)
@@ -477,7 +489,10 @@ def _singular_points(
                 continue
             # the derivatives along the path: central differences, or one-sided (second
             # order, away from it) beside a knot, where b = M q″ + … jumps
+            # (not at a cusp, whose own one-sided treatment the root's curves join)
             near = limits.breakpoints[np.abs(limits.breakpoints - root) < 2 * h]
+            if any(abs(root - x) < 2 * h for x in cusps):
+                near = near[:0]
             side = 0.0 if not near.size else (1.0 if root > near[0] else -1.0)
             if side:
                 c3 = safe_evaluate(limits, root + side * h * np.array([0.0, 1.0, 2.0]))
@@ -617,7 +632,8 @@ def find_switch_points(
                 x = _bisect(few_key, a, b)
                 delta = 64 * _EPS * max(abs(x), length)
                 ends = np.array([max(x - delta, a), min(x + delta, b)])
-                if np.array_equal(pair_key(ends), few_key(ends)):
+                few = few_key(ends)
+                if few[0] != few[1] and np.array_equal(pair_key(ends), few):
                     return x
         return _bisect(pair_key, a, b)
 
