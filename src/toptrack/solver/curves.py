@@ -894,7 +894,10 @@ class _KernelStepper(_PieceStepper):
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
         if self.meet is not None:
-            other = _first_event(step, self.meet)
+            # (the scan's values at the anchors first: no other curve at or below this one
+            # at any anchor after the start is no crossing, as _first_event would find)
+            g = self.meet.values(step._node_values())[0]
+            other = _first_event(step, self.meet) if np.any(g[1:] <= 0) else None
             if other is not None:
                 t_m = other[0]
                 if (
