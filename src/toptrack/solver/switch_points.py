@@ -430,6 +430,12 @@ def _singular_points(
     with np.errstate(divide="ignore", invalid="ignore"):
         usage = np.where(bound > 0, np.abs(co.a) / bound, 0.0)
     noise = 1e-10 * float(np.max(usage, initial=0.0))
+    kernel = compiled_kernel(limits)
+    if kernel is not None:
+        from .kernel import columns as kernel_columns
+
+        cols = [np.array([k], dtype=np.int64) for k in range(limits.m)]  # a_k is column k
+        one = np.empty(1)
     bps = limits.breakpoints
     if bps.size:  # a row whose inertia changes sign across a knot (q′_j = 0 there)
         around = safe_evaluate(limits, np.concatenate([bps - h, bps + h]))
@@ -440,6 +446,11 @@ def _singular_points(
         crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
 
         def a_k(x: float, k: int = k) -> float:
+            if kernel is not None and kernel.edges[0] <= x <= kernel.edges[-1]:
+                # (one column of the interpolants, compiled: the root search's ~200 calls
+                # cost ~60 µs each through the full evaluation)
+                kernel_columns(kernel.edges, kernel.coef, kernel.ndeg, x, cols[k], one)
+                return float(one[0])
             return float(safe_evaluate(limits, np.array([x])).a[0, k])
 
         off_knot = [
