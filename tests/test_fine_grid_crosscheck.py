@@ -12,6 +12,7 @@ random dynamic model with torque, velocity and acceleration limits (slow).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -116,6 +117,20 @@ def test_spline_under_velocity_and_acceleration_limits() -> None:
     )
 
 
+def _torque_rows(system: Any, path: Any) -> Any:
+    """The torque rows ``a = M q′, b = M q″ + h(q, q′), c = g`` of a tests/models.py arm on
+    ``path``, from the model's own closed forms (never from toptrack's projection)."""
+
+    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, dq, ddq = path.evaluate(s)
+        m = system._m(q)
+        a_t = np.einsum("nij,nj->ni", m, dq)
+        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
+        return a_t, b_t, system._g(q)
+
+    return rows
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("n", "seed"), [(2, 1), (4, 3)])
 def test_random_dynamics_against_the_fine_grid(n: int, seed: int) -> None:
@@ -124,14 +139,11 @@ def test_random_dynamics_against_the_fine_grid(n: int, seed: int) -> None:
     system, lim = random_arm(n, seed)
     path = SplinePath(random_waypoints(n, seed))
 
+    torque = _torque_rows(system, path)
+
     def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q, dq, ddq = path.evaluate(s)
-        m = system._m(q)  # the model's own closed forms (tests/models.py)
-        a_t = np.einsum("nij,nj->ni", m, dq)
-        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
-        c_t = system._g(q)
-        zero = np.zeros_like(dq)
-        return (np.hstack([a_t, dq]), np.hstack([b_t, ddq]), np.hstack([c_t, zero]))
+        (a_t, b_t, c_t), (_, dq, ddq) = torque(s), path.evaluate(s)
+        return (np.hstack([a_t, dq]), np.hstack([b_t, ddq]), np.hstack([c_t, 0 * dq]))
 
     def cap(s: np.ndarray) -> np.ndarray:
         dq = path.evaluate(s)[1]
@@ -168,14 +180,7 @@ def test_a_curve_stopped_by_one_curve_can_pass_below_another(jit: str) -> None:
 
     system, lim = random_arm(3, 2)
     path = SplinePath(np.random.default_rng(2).uniform(-1.0, 1.0, (5, 3)), interpolation="pchip")
-
-    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q, dq, ddq = path.evaluate(s)
-        m = system._m(q)  # the model's own closed forms (tests/models.py)
-        a_t = np.einsum("nij,nj->ni", m, dq)
-        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
-        return a_t, b_t, system._g(q)
-
+    rows = _torque_rows(system, path)
     value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
     sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]), jit=jit)
     agree(sol, value, err)
@@ -195,14 +200,7 @@ def test_a_singular_point_just_beside_a_knot() -> None:
     wp = np.random.default_rng(100).uniform(-1.0, 1.0, (5, 4))
     wp[:, 2] = 0.3
     path = SplinePath(wp, interpolation="pchip")
-
-    def rows(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q, dq, ddq = path.evaluate(s)
-        m = system._m(q)  # the model's own closed forms (tests/models.py)
-        a_t = np.einsum("nij,nj->ni", m, dq)
-        b_t = np.einsum("nij,nj->ni", m, ddq) + system._h(q, dq)
-        return a_t, b_t, system._g(q)
-
+    rows = _torque_rows(system, path)
     value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
     sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
     agree(sol, value, err)

@@ -41,6 +41,22 @@ def _both(problem: toptrack.Problem, monkeypatch: pytest.MonkeyPatch) -> tuple[f
     return fast.duration, slow.duration
 
 
+def _pchip_arm() -> toptrack.Problem:
+    """A random 2-DOF arm with gravity on a PCHIP path under torque, velocity and acceleration
+    limits (seed 1: seed 0 takes the numpy path two minutes, with the same time)."""
+    system, lim = random_arm(2, 1)
+    wp = np.array([[0.0, 0.0], [0.6, -0.3], [0.2, 0.5], [0.9, 0.4], [0.5, 1.0]])
+    return toptrack.Problem(
+        system,
+        SplinePath(wp, interpolation="pchip"),
+        [
+            ForceLimit(lim["torque"]),
+            VelocityLimit(lim["velocity"]),
+            AccelerationLimit(lim["acceleration"]),
+        ],
+    )
+
+
 @pytest.mark.parametrize("case", ["a", "b"])
 def test_paper_cases_same_time_compiled_and_numpy(
     case: str, monkeypatch: pytest.MonkeyPatch
@@ -55,18 +71,7 @@ def test_velocity_and_acceleration_limits_pchip_cusps_same_time(
     """A random 2-DOF arm with gravity on a PCHIP path (knots where joints turn, q″ jumps)
     under torque, velocity and acceleration limits: every kind of event, velocity-limit arcs
     and singular points on knots included."""
-    system, lim = random_arm(2, 1)  # (seed 0 takes the numpy path two minutes; same time)
-    wp = np.array([[0.0, 0.0], [0.6, -0.3], [0.2, 0.5], [0.9, 0.4], [0.5, 1.0]])
-    problem = toptrack.Problem(
-        system,
-        SplinePath(wp, interpolation="pchip"),
-        [
-            ForceLimit(lim["torque"]),
-            VelocityLimit(lim["velocity"]),
-            AccelerationLimit(lim["acceleration"]),
-        ],
-    )
-    fast, slow = _both(problem, monkeypatch)
+    fast, slow = _both(_pchip_arm(), monkeypatch)
     assert fast == pytest.approx(slow, rel=1e-11)
 
 
@@ -264,17 +269,7 @@ def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.Monke
     assert on.options["implementation"] == "compiled"
     assert on.duration == pytest.approx(ref.duration, rel=1e-12)
 
-    system, lim = random_arm(2, 1)
-    wp = np.array([[0.0, 0.0], [0.6, -0.3], [0.2, 0.5], [0.9, 0.4], [0.5, 1.0]])
-    problem = toptrack.Problem(
-        system,
-        SplinePath(wp, interpolation="pchip"),
-        [
-            ForceLimit(lim["torque"]),
-            VelocityLimit(lim["velocity"]),
-            AccelerationLimit(lim["acceleration"]),
-        ],
-    )
+    problem = _pchip_arm()
     slow = toptrack.solve(problem, verify=False, jit="off")
     from toptrack.solver import curves
 

@@ -80,12 +80,10 @@ def solve(
     if jit not in JIT_MODES:
         raise InputError("jit", f"must be one of {', '.join(JIT_MODES)}", jit)
     start = time.perf_counter()
+    # "auto" is "off" where nothing could be compiled: no numba, or DOP853's stepping
+    auto = jit == "auto" and method == "verner98" and could_compile()
     try:
-        # "auto" is "off" where nothing could be compiled: no numba, or DOP853's stepping
-        auto = jit == "auto" and method == "verner98" and could_compile()
-        compiled = jit == "on"
-        budget = AUTO_STEP_BUDGET if auto else None
-        with implementation(compiled=compiled, budget=budget) as usage:
+        with implementation(jit == "on", AUTO_STEP_BUDGET if auto else None) as usage:
             result = _solve_pieces(problem, rtol, method, approximate)
     except BudgetExceeded:  # (jit="auto") a longer problem: start again, compiled
         with implementation() as usage:

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .integrate.rk import DENSE_NODES, IntegrationFailure, barycentric, make_stepper
 from .limits.base import Limit
 from .path.base import Path
 from .system.base import System
@@ -218,13 +219,9 @@ class _Controls:
     """
 
     def __init__(self, trajectory: Trajectory, segments: list[int], voltage: bool, tol: float):
-        from .integrate.rk import DENSE_NODES as _CHEB
-        from .integrate.rk import barycentric
-
         self._trajectory = trajectory
         self._voltage = voltage
-        self._barycentric = barycentric
-        mid = 0.5 * (_CHEB[:-1] + _CHEB[1:])
+        nodes_at, mid = DENSE_NODES, 0.5 * (DENSE_NODES[:-1] + DENSE_NODES[1:])
         pieces: list[tuple[float, float, int, FloatArray | None]] = []
         for k in segments:
             seg = trajectory.time_law.segments[k]
@@ -232,8 +229,9 @@ class _Controls:
             todo = [(seg.t_start, seg.t_end, 0, math.inf)]
             while todo:
                 a, b, depth, parent = todo.pop()
-                values = self.direct(np.concatenate([a + _CHEB * (b - a), a + mid * (b - a)]), k)
-                nodes, check = values[:, : _CHEB.size], values[:, _CHEB.size :]
+                t = np.concatenate([a + nodes_at * (b - a), a + mid * (b - a)])
+                values = self.direct(t, k)
+                nodes, check = values[:, : nodes_at.size], values[:, nodes_at.size :]
                 if scale is None:  # the largest control, and velocity, on the segment
                     size = np.maximum(np.max(np.abs(values), axis=1), 1e-300)
                     n = size.size // 2
@@ -273,7 +271,7 @@ class _Controls:
         start, width, segment, table = self._pieces[k]
         if table is None:
             return self.direct(np.array([t]), segment)[:, 0]
-        return self._barycentric(table, start, width, t)
+        return barycentric(table, start, width, t)
 
 
 def simulate(
@@ -300,8 +298,6 @@ def simulate(
     (polynomials matching the trajectory to ``rtol`` of their size, else the trajectory
     itself).  The deviation from the planned motion and the path residual are measured at
     every accepted step."""
-    from .integrate.rk import IntegrationFailure, make_stepper
-
     n = system.n
     q0 = path.q_start
     q1 = path.q_end

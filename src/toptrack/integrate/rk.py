@@ -29,6 +29,7 @@ from .tableaus import VERNER98, Tableau
 
 __all__ = [
     "DENSE_NODES",
+    "DENSE_WEIGHTS",
     "DOP853Stepper",
     "IntegrationFailure",
     "Rhs",
@@ -52,6 +53,8 @@ _CHEB_W[0] *= 0.5
 _CHEB_W[-1] *= 0.5
 DENSE_NODES = _CHEB
 """The 17 Chebyshev–Lobatto points of ``[0, 1]`` that :func:`barycentric` interpolates at."""
+DENSE_WEIGHTS = _CHEB_W
+"""Their barycentric weights."""
 
 
 class IntegrationFailure(RuntimeError):

@@ -93,9 +93,7 @@ def jit_enabled() -> bool:
     """Whether the compiled kernel is used here: allowed by :func:`implementation`,
     ``TOPTRACK_NO_JIT`` unset (or ``0``), and numba importable (imported by this check)."""
     usage = _STATE.get()
-    if usage is not None and not usage.compiled:
-        return False
-    if os.environ.get("TOPTRACK_NO_JIT", "") not in ("", "0"):
+    if (usage is not None and not usage.compiled) or _disabled_by_environment():
         return False
     from . import kernel
 
@@ -105,9 +103,11 @@ def jit_enabled() -> bool:
 def could_compile() -> bool:
     """Whether the compiled kernel could be used at all (numba installed, ``TOPTRACK_NO_JIT``
     unset), without importing numba."""
-    if os.environ.get("TOPTRACK_NO_JIT", "") not in ("", "0"):
-        return False
-    return importlib.util.find_spec("numba") is not None
+    return not _disabled_by_environment() and importlib.util.find_spec("numba") is not None
+
+
+def _disabled_by_environment() -> bool:
+    return os.environ.get("TOPTRACK_NO_JIT", "") not in ("", "0")
 
 
 def note_compiled() -> None:

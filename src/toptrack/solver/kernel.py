@@ -35,7 +35,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..integrate.rk import Step, barycentric
+from ..integrate.rk import DENSE_NODES, DENSE_WEIGHTS, Step, barycentric
 from ..integrate.scalar import BRENT_WORK, brent_advance, brent_work
 from ..integrate.tableaus import VERNER98
 from .jit import jit_enabled
@@ -63,11 +63,8 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 KIND_ROW, KIND_VROW, KIND_STALL, KIND_PATH_END, KIND_BREAKPOINT = 0, 1, 2, 3, 4
-_DENSE = 16
-_CHEB = 0.5 * (1.0 - np.cos(np.pi * np.arange(_DENSE + 1) / _DENSE))
-_CHEB_W = np.array([(-1.0) ** j for j in range(_DENSE + 1)])
-_CHEB_W[0] *= 0.5
-_CHEB_W[-1] *= 0.5
+_CHEB, _CHEB_W = DENSE_NODES, DENSE_WEIGHTS  # (the anchors of every step's extension)
+_DENSE = _CHEB.size - 1
 _TAB_A = np.ascontiguousarray(VERNER98.a)
 _TAB_B = np.ascontiguousarray(VERNER98.b)
 _TAB_E = np.ascontiguousarray(VERNER98.e)

@@ -171,6 +171,20 @@ def _bisect(keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> f
     return 0.5 * (a + b)
 
 
+def _rows_pair_key(kernel: Any, rows: NDArray[np.int64], m: int) -> Callable[[FloatArray], Any]:
+    """The key of the pair setting the MVC of the rows ``rows`` alone at given points
+    (compiled, :func:`toptrack.solver.kernel.profile_rows`), numbered as ``pair_key``."""
+    from .kernel import profile_rows
+
+    def key(x: FloatArray) -> NDArray[Any]:
+        acc, pair = np.empty(x.size), np.empty((x.size, 2), dtype=np.int64)
+        k = kernel
+        profile_rows(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, rows, x, acc, pair)
+        return np.asarray(pair[:, 0] * (m + 1) + pair[:, 1])
+
+    return key
+
+
 def _static_cap(co: Coefficients, lo: FloatArray, hi: FloatArray) -> tuple[float, int]:
     """At a point where every row's ``a`` vanishes: the largest ``ṡ`` with
     ``lo ≤ b ṡ² + d ṡ + c ≤ hi`` for every row (``b, c, d`` from ``co``'s first point), and the
@@ -236,12 +250,18 @@ def _one_sided(limits: ProjectedLimits, s: float, side: int, h: float) -> Coeffi
 
 
 def _crossing_slope(co: Coefficients, k: int, side: int, h: float, v: float) -> float | None:
-    """``x′ = d(ṡ²)/ds`` along row ``k``'s singular arc through ``(s, v)`` on ``side``, from
-    :func:`_one_sided` coefficients (L'Hôpital, one-sided second-order differences):
-    ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``; ``None`` if undefined."""
+    """``x′ = d(ṡ²)/ds`` along row ``k``'s singular arc through ``(s, v)`` (L'Hôpital):
+    ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``; ``None`` if undefined.
+    ``co`` holds the coefficients at ``s, s + side·h, s + 2 side·h`` for one-sided
+    second-order differences (:func:`_one_sided`), or with ``side = 0`` at ``s − h, s, s + h``
+    for central ones."""
     row = [getattr(co, f)[:, k] for f in ("a", "b", "c", "d")]
-    da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
-    denom = da / 2 + float(row[1][0]) + float(row[3][0]) / (2 * v)
+    if side:
+        da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
+    else:
+        da, db, dc, dd = ((r[2] - r[0]) / (2 * h) for r in row)
+    at = 0 if side else 1
+    denom = da / 2 + float(row[1][at]) + float(row[3][at]) / (2 * v)
     if not denom:
         return None
     return float(-(db * v * v + dd * v + dc) / denom)
@@ -404,6 +424,35 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     return out
 
 
+def _knot_of_root(
+    limits: ProjectedLimits,
+    root: float,
+    k: int,
+    h: float,
+    cusps: list[float],
+    tiny: float,
+    length: float,
+) -> float | None:
+    """The knot a root of row ``k``'s inertia stands on, or ``None``: one within 1e-9
+    ``length``, or one beside it (within ``2h``, not a cusp, where every ``a`` is
+    round-off) at which ``|a_k| ≤ tiny`` on the root's side — ``q′_j = 0`` at a PCHIP knot,
+    the root found off it by noise."""
+    bps = limits.breakpoints
+    on = bps[np.abs(bps - root) <= 1e-9 * length]
+    if on.size:
+        return float(on[0])
+    near = [
+        float(x)
+        for x in bps[np.abs(bps - root) < 2 * h]
+        if not any(abs(x - c) <= 1e-9 * length for c in cusps)
+    ]
+    if near:
+        toward = float(np.nextafter(near[0], root))
+        if abs(float(safe_evaluate(limits, np.array([toward])).a[0, k])) <= tiny:
+            return near[0]
+    return None
+
+
 def _singular_points(
     limits: ProjectedLimits,
     grid: FloatArray,
@@ -475,22 +524,12 @@ def _singular_points(
             # that point (a is continuous on a C¹ path; only b = M q″ + … jumps at a knot)
             if root in at_knots and any(1e-9 * length < abs(root - y) <= 2 * h for y in found):
                 continue
-            knots = limits.breakpoints[np.abs(limits.breakpoints - root) <= 1e-9 * length]
-            if not knots.size:
-                # a root beside a knot where the row's a is round-off between them (q′_j = 0
-                # at a PCHIP knot, the root found off it by noise) is on the knot
-                near = limits.breakpoints[np.abs(limits.breakpoints - root) < 2 * h]
-                near = near[[not any(abs(x - c) <= 1e-9 * length for c in cusps) for x in near]]
-                if near.size:  # (at a cusp every a is round-off: the cusp handles it)
-                    toward = float(np.nextafter(near[0], root))
-                    a_there = float(safe_evaluate(limits, np.array([toward])).a[0, k])
-                    if abs(a_there) <= noise * bound[k]:
-                        knots = near[:1]
-            if knots.size:  # on a knot, where b (q″) jumps: one-sided
-                if float(knots[0]) in done_knots:
+            knot = _knot_of_root(limits, root, k, h, cusps, noise * bound[k], length)
+            if knot is not None:  # on a knot, where b (q″) jumps: one-sided
+                if knot in done_knots:
                     continue
-                done_knots.append(float(knots[0]))
-                point = _knot_singular(limits, float(knots[0]), k, h)
+                done_knots.append(knot)
+                point = _knot_singular(limits, knot, k, h)
                 if point is not None:
                     out.append(point)
                 continue
@@ -499,16 +538,13 @@ def _singular_points(
             if not (np.isfinite(v) and v > 0):
                 continue
             # the derivatives along the path: central differences, or one-sided (second
-            # order, away from it) beside a knot, where b = M q″ + … jumps
-            # (not at a cusp, whose own one-sided treatment the root's curves join)
+            # order, away from it) beside a knot, where b = M q″ + … jumps (not beside a
+            # cusp, whose own one-sided treatment the root's curves join)
             near = limits.breakpoints[np.abs(limits.breakpoints - root) < 2 * h]
-            if any(abs(root - x) < 2 * h for x in cusps):
-                near = near[:0]
-            side = 0.0 if not near.size else (1.0 if root > near[0] else -1.0)
-            if side:
-                c3 = safe_evaluate(limits, root + side * h * np.array([0.0, 1.0, 2.0]))
-            else:
-                c3 = safe_evaluate(limits, np.array([root - h, root, root + h]))
+            beside_cusp = any(abs(root - x) < 2 * h for x in cusps)
+            side = 0 if beside_cusp or not near.size else (1 if root > near[0] else -1)
+            steps = np.array([0.0, 1.0, 2.0]) * side if side else np.array([-1.0, 0.0, 1.0])
+            c3 = safe_evaluate(limits, root + h * steps)
             at = 0 if side else 1
             # the MVC there must be the row's own static bound, b v² + d v + c = lo or hi
             b1, c1, d1 = float(c3.b[at, k]), float(c3.c[at, k]), float(c3.d[at, k])
@@ -516,16 +552,9 @@ def _singular_points(
             scale = abs(b1 * v * v) + abs(d1 * v) + abs(c1) + 1e-300
             if min(abs(static - limits.hi[k]), abs(static - limits.lo[k])) > 1e-6 * scale:
                 continue
-            row = [getattr(c3, f)[:, k] for f in ("a", "b", "c", "d")]
-            if side:
-                da, db, dc, dd = (side * (-3 * r[0] + 4 * r[1] - r[2]) / (2 * h) for r in row)
-            else:
-                da, db, dc, dd = ((r[2] - r[0]) / (2 * h) for r in row)
-            b0, d0 = float(row[1][at]), float(row[3][at])
-            denom = da / 2 + b0 + d0 / (2 * v)
-            if denom == 0:
+            xp = _crossing_slope(c3, k, side, h, v)
+            if xp is None:
                 continue
-            xp = -(db * v * v + dd * v + dc) / denom
             found.append(root)
             out.append(
                 SwitchPoint(
@@ -628,24 +657,16 @@ def find_switch_points(
         bisected on the MVC of the (at most four) rows of the two pairs alone, which is
         checked on every pair either side of the result; else on every pair."""
         a, b = float(grid[i]), float(grid[i + 1])
-        if kernel is not None:
-            from .kernel import profile_rows
-
-            rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
-            if rows.min() >= 0:
-                k = kernel
-
-                def few_key(x: FloatArray) -> NDArray[Any]:
-                    acc, pair = np.empty(x.size), np.empty((x.size, 2), dtype=np.int64)
-                    profile_rows(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, rows, x, acc, pair)
-                    return np.asarray(pair[:, 0] * (limits.m + 1) + pair[:, 1])
-
-                x = _bisect(few_key, a, b)
-                delta = 64 * _EPS * max(abs(x), length)
-                ends = np.array([max(x - delta, a), min(x + delta, b)])
-                few = few_key(ends)
-                if few[0] != few[1] and np.array_equal(pair_key(ends), few):
-                    return x
+        rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
+        if kernel is None or rows.min() < 0:
+            return _bisect(pair_key, a, b)
+        few_key = _rows_pair_key(kernel, rows, limits.m)
+        x = _bisect(few_key, a, b)
+        delta = 64 * _EPS * max(abs(x), length)
+        ends = np.array([max(x - delta, a), min(x + delta, b)])
+        few = few_key(ends)
+        if few[0] != few[1] and np.array_equal(pair_key(ends), few):
+            return x
         return _bisect(pair_key, a, b)
 
     for i in np.nonzero(kinks | vkinks | transitions)[0]:
