@@ -4,7 +4,10 @@ Every expected value here comes from the pure-numpy implementation (``TOPTRACK_N
 which the rest of the suite validated against closed forms and independent references before
 the kernel existed; the two share no arithmetic code (numba compiles its own copy of the
 Verner stepping, the Chebyshev evaluation — Clenshaw's recurrence there, cos(j arccos x)
-here — the event scan and Brent's method).
+here — the event scan and Brent's method).  One difference is by design: away from events
+the compiled steps' continuous extension is a Hermite interpolant (``kernel.hermite_nodes``,
+within 0.1·rtol of the numpy path's exact re-steps), so times agree to a tenth of the
+tolerance, not to round-off.
 """
 
 from __future__ import annotations
@@ -254,8 +257,10 @@ def test_a_round_off_sign_change_in_the_switch_point_search_is_not_a_crash() -> 
 def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.MonkeyPatch) -> None:
     """``jit="auto"`` takes the numpy path for the seed paper's case (a) (9 accepted steps,
     within the budget) and the compiled kernel for a spline problem that needs more; each
-    mode's time matches the numpy path's (the reference, as above) to round-off, and the
-    solution says which implementation ran."""
+    mode's time matches the numpy path's (the reference, as above), and the solution says
+    which implementation ran.  (To rtol/10 = 1e-11: away from events the compiled steps'
+    continuous extension is a Hermite interpolant, within 0.1 rtol of the numpy path's
+    re-steps — ``kernel.hermite_nodes``.)"""
     from toptrack.solver.jit import AUTO_STEP_BUDGET
 
     monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
@@ -285,7 +290,7 @@ def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.Monke
     # it gave up on the numpy path at the first step over the budget, then ran compiled
     assert steps[0] == AUTO_STEP_BUDGET + 1
     assert fast.options["implementation"] == "compiled"
-    assert fast.duration == pytest.approx(slow.duration, rel=1e-12)
+    assert fast.duration == pytest.approx(slow.duration, rel=1e-11)
     # (the environment switch still wins over "on")
     monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
     assert toptrack.solve(paper, verify=False).options["implementation"] == "numpy"
@@ -310,3 +315,180 @@ def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.Monke
 def test_jit_mode_is_checked() -> None:
     with pytest.raises(toptrack.InputError, match="jit"):
         toptrack.solve(paper_problem("a"), jit="fast")
+
+
+def _knotted_limits() -> tuple[object, SplinePath]:
+    """The 3-DOF arm of the profile test on a cubic spline with knots, under every kind of
+    limit, as the solver sees it (Chebyshev interpolants)."""
+    from toptrack.limits.approximation import ChebyshevLimits
+    from toptrack.limits.base import ProjectedLimits
+
+    system, lim = random_arm(3, 2)
+    wp = np.array([[0.0, 0.0, 0.0], [0.6, -0.3, 0.2], [0.2, 0.5, 0.9], [0.9, 0.4, 0.3]])
+    path = SplinePath(wp)
+    limits = ChebyshevLimits(
+        ProjectedLimits(
+            system,
+            path,
+            [
+                ForceLimit(lim["torque"]),
+                VelocityLimit(lim["velocity"]),
+                AccelerationLimit(lim["acceleration"]),
+            ],
+        )
+    )
+    return limits, path
+
+
+def test_pair_branch_of_the_mvc_is_the_mvc_where_that_pair_binds() -> None:
+    """``rows.pair_max_velocity``: the MVC of the binding pair alone equals the MVC (every
+    other pair fails later), and a pair's branch is never below the MVC; the compiled
+    ``kernel.pair_mvc`` gives the same numbers from the interpolants."""
+    from toptrack.solver.curves import compiled_kernel
+
+    limits, path = _knotted_limits()
+    s = np.linspace(path.s_start, path.s_end, 801)
+    co = limits.evaluate(s)  # type: ignore[attr-defined]
+    mv = rows.max_velocity(co)
+    finite = np.isfinite(mv.acceleration)
+    assert np.mean(finite) > 0.5
+    own = rows.pair_max_velocity(co, mv.pair)
+    np.testing.assert_allclose(own[finite], mv.acceleration[finite], rtol=1e-13)
+    other = rows.pair_max_velocity(co, np.roll(mv.pair, 37, axis=0))  # other points' pairs
+    assert np.all(other[finite] >= mv.acceleration[finite] * (1 - 1e-13))
+    k = compiled_kernel(limits)  # type: ignore[arg-type]
+    compiled = [
+        kernel.pair_mvc(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, int(j), int(i), float(x))
+        for x, (j, i) in zip(s[finite], mv.pair[finite], strict=True)
+    ]
+    np.testing.assert_allclose(compiled, mv.acceleration[finite], rtol=1e-12)
+
+
+def test_compiled_tangent_and_velocity_functions_equal_the_numpy_ones(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The switch-point search's tangent function ``α − MVC·MVC′`` and velocity function
+    (s̈ to follow the VLC − smallest admissible s̈), compiled and numpy.  The central
+    difference of step h amplifies the two evaluations' round-off by 1/h (1e6 here): the
+    values agree to 1e-7 of their range, and the sign changes the search refines agree."""
+    from toptrack.solver import switch_points as sp
+
+    limits, path = _knotted_limits()
+    h = 1e-6 * (path.s_end - path.s_start)
+    s = np.linspace(path.s_start + 2 * h, path.s_end - 2 * h, 1201)
+    s = s[np.min(np.abs(s[:, None] - limits.breakpoints[None, :]), axis=1) > 2 * h]  # type: ignore[attr-defined]
+    fast_g, fast_v = sp._tangent_function(limits, s, h), sp._velocity_function(limits, s)  # type: ignore[arg-type]
+    monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    slow_g, slow_v = sp._tangent_function(limits, s, h), sp._velocity_function(limits, s)  # type: ignore[arg-type]
+    for fast, slow, tol in ((fast_g, slow_g, 1e-7), (fast_v, slow_v, 1e-12)):
+        finite = np.isfinite(slow)
+        assert np.array_equal(np.isfinite(fast), finite)
+        assert np.mean(finite) > 0.3
+        scale = np.max(np.abs(slow[finite]))
+        np.testing.assert_allclose(fast[finite], slow[finite], rtol=0, atol=tol * scale)
+        both = finite[:-1] & finite[1:]
+        flips = lambda x: np.sign(x[:-1]) != np.sign(x[1:])  # noqa: E731
+        assert np.array_equal(flips(fast)[both], flips(slow)[both])
+
+
+@pytest.mark.parametrize(
+    ("n", "seed", "kinds", "expected"),
+    [
+        (3, 0, ("torque",), {"kink", "tangent", "singular", "breakpoint"}),
+        (
+            2,
+            1,
+            ("torque", "velocity", "acceleration"),
+            {"transition", "velocity", "velocity kink", "tangent"},
+        ),
+    ],
+)
+def test_compiled_switch_point_search_equals_the_numpy_one(
+    n: int, seed: int, kinds: tuple[str, ...], expected: set[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every candidate switch point, compiled (kinks, velocity kinks and transitions bisected
+    one point at a time in ``kernel.bisect_key``, tangent and velocity points on
+    ``kernel.tangent_values`` / ``velocity_values``) and numpy (31-point passes of
+    ``switch_points._bisect``): the same kinds at the same places.  (Random arms, 5 random
+    waypoints, cubic spline; chosen to contain the kinds listed.)"""
+    from toptrack.limits.approximation import ChebyshevLimits
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.switch_points import find_switch_points
+
+    system, lim = random_arm(n, seed)
+    path = SplinePath(np.random.default_rng(seed).uniform(-1, 1, (5, n)))
+    cls = {"torque": ForceLimit, "velocity": VelocityLimit, "acceleration": AccelerationLimit}
+    limits = ChebyshevLimits(ProjectedLimits(system, path, [cls[k](lim[k]) for k in kinds]))
+    fast = find_switch_points(limits, path.s_start, path.s_end)
+    monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    slow = find_switch_points(limits, path.s_start, path.s_end)
+    assert [p.kind for p in fast] == [p.kind for p in slow]
+    assert expected <= {p.kind for p in fast}
+    for a, b in zip(fast, slow, strict=True):
+        tol = 1e-7 if a.kind in ("tangent", "velocity") else 64 * np.finfo(float).eps
+        assert a.s == pytest.approx(b.s, rel=0, abs=tol * (path.s_end - path.s_start))
+        assert a.sd == pytest.approx(b.sd, rel=1e-6)
+
+
+def test_batched_compiled_steps_equal_one_step_per_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``kernel.run_steps`` takes up to 32 steps per call, stopping at an event or a possible
+    crossing; one step per call (``_BATCH = 1``) must give the identical solution."""
+    from toptrack.solver import curves
+
+    problem = _pchip_arm()
+    batched = toptrack.solve(problem, verify=False)
+    monkeypatch.setattr(curves, "_BATCH", 1)
+    single = toptrack.solve(problem, verify=False)
+    assert batched.status == single.status == "optimal"
+    assert batched.duration == single.duration
+    assert batched.result.events == single.result.events
+
+
+def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``kernel.hermite_nodes`` (the degree-9 Hermite interpolant of the step's ends and of
+    re-steps to three interior points) against ``kernel.rk_nodes`` (a Verner re-step to
+    every anchor): on the event-free steps of a solve, within a quarter of the integrator's
+    error scale ``atol + rtol·|y|`` (the accepted step's own error estimate is ≤ 1 in it;
+    measured: ≤ 0.11 here, ≤ 0.06 on the UR5 benchmark spline); and of order 9 in the step
+    size (halving h divides the difference by ~2¹⁰, here > 2⁸ in the median over steps
+    whose difference is above round-off)."""
+    problem = _pchip_arm()
+    steps = []
+    original = kernel.KernelPiece.run
+
+    def run(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        out, collapsed = original(self, *args, **kwargs)
+        steps.extend(item[0] for item in out if item[3] < 0 and not item[4])
+        return out, collapsed
+
+    monkeypatch.setattr(kernel.KernelPiece, "run", run)
+    rtol = 1e-10
+    toptrack.solve(problem, verify=False, rtol=rtol)
+    assert len(steps) > 30
+
+    def both(step, h):  # type: ignore[no-untyped-def]
+        p, k = step.piece, step.piece.k
+        args = (k.edges, k.coef, k.ndeg, p.acols, p.order, p.bound, p.origin, p.wlo, p.whi)
+        y0 = (float(step.y0[0]), float(step.y0[1]))
+        y1 = p.restep(step.y0, h)
+        buf, kk = np.empty(4), np.empty((16, 2))
+        f0 = kernel.accel(*args, *y0, buf)
+        exact, herm = np.empty((2, 17)), np.empty((2, 17))
+        kernel.rk_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), exact)
+        kernel.hermite_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), f0, herm, buf, kk)
+        return exact, herm
+
+    ratios = []
+    for step in steps:
+        exact, herm = both(step, step.h)
+        scale = step.piece.atol[:, None] + rtol * np.max(np.abs(exact), axis=1, keepdims=True)
+        assert np.all(np.abs(herm - exact) <= 0.25 * scale)
+        d_full = float(np.max(np.abs(herm - exact) / scale))
+        exact2, herm2 = both(step, step.h / 2)
+        d_half = float(np.max(np.abs(herm2 - exact2) / scale))
+        if d_full > 1e-3:  # (above the round-off of the comparison)
+            ratios.append(d_full / max(d_half, 1e-300))
+    assert len(ratios) >= 5
+    assert np.median(ratios) > 2.0**8

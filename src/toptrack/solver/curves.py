@@ -19,6 +19,7 @@ breakpoint of the path (a knot).
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -824,6 +825,10 @@ class _MeetEvents(_Events):
         return np.where(np.isnan(other), np.inf, other - sd)[None, :]
 
 
+_BATCH = 32
+"""Steps per compiled call of the kernel path (fewer where an event ends the piece)."""
+
+
 class _KernelStepper(_PieceStepper):
     """The compiled path (:mod:`toptrack.solver.kernel`): Verner 9(8) steps and the scan of
     every event but ``meet``, which is scanned here on the step's continuous extension."""
@@ -880,20 +885,37 @@ class _KernelStepper(_PieceStepper):
             counter=rhs,
         )
         self.meet = _MeetEvents(ev) if ev.meet is not None else None
+        self.meet_set = ev.meet
         self.t, self.y = float(t), np.asarray(y, dtype=float).copy()
         # (NaN where the right-hand side is not finite at the start, as VernerStepper checks)
         h = self.piece.first_step(self.t, self.y)
         if not math.isfinite(h):
             raise IntegrationFailure("right-hand side not finite at the start", self.t, self.y)
         self.last_step_size = abs(float(first_step if first_step else h))
+        self._queue: deque[tuple[Any, float, float, int, bool] | None] = deque()
+
+    def _fill(self) -> None:
+        """The next steps, from one compiled call (:meth:`KernelPiece.run`): up to the
+        first with an event or a possible crossing of another curve (all of them one by
+        one where the other curves have no compiled form)."""
+        packed = self.meet_set._packed() if self.meet_set is not None else None
+        count = 1 if self.meet_set is not None and packed is None else _BATCH
+        steps, collapsed = self.piece.run(self.t, self.y, self.last_step_size, packed, count)
+        self._queue.extend(steps)
+        if collapsed:
+            self._queue.append(None)
 
     def step(self) -> tuple[Step, tuple[float, int] | None]:
-        _, step, h_next, theta, index = self.piece.step(self.t, self.y, self.last_step_size)
-        if step is None:
+        if not self._queue:
+            self._fill()
+        item = self._queue.popleft()
+        if item is None:
             raise IntegrationFailure("step size collapsed", self.t, self.y)
+        step, h_next, theta, index, may_meet = item
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
-        if self.meet is not None:
+        meet_set = self.meet_set
+        if self.meet is not None and meet_set is not None and (may_meet or not meet_set._packed()):
             # (the scan's values at the anchors first: no other curve at or below this one
             # at any anchor after the start is no crossing, as _first_event would find)
             g = self.meet.values(step._node_values())[0]

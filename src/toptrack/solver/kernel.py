@@ -15,9 +15,15 @@ compiled into it, so after editing either of those modules remove
 ``toptrack/solver/__pycache__/kernel.*.nb[ic]`` (or touch this file).  It works on the Chebyshev
 interpolants of :class:`toptrack.limits.approximation.ChebyshevLimits` (evaluated by
 Clenshaw's recurrence) and knows nothing of robots.  Everything that is not per-step
-arithmetic — which row becomes active at an event, why a curve ends, crossings of other curves
-(``meet``) — stays in :func:`toptrack.solver.curves.integrate_curve`, which calls
-:func:`step_scan` once per accepted step.
+arithmetic — which row becomes active at an event, why a curve ends, where exactly another
+curve is crossed (``meet``) — stays in :func:`toptrack.solver.curves.integrate_curve`, which
+takes the steps of a piece from :func:`run_steps`: runs of :func:`step_scan` in one call, up to
+the first step with an event or with another curve at or below it on its extension.
+
+The switch-point search (:mod:`toptrack.solver.switch_points`) uses the same interpolants
+here for its sampling of the MVC (:func:`profile_points`), its tangent and velocity functions
+(:func:`tangent_values`, :func:`velocity_values`) and the bisection of its kinks
+(:func:`bisect_key`).
 
 This module (and numba with it) is imported only when a curve is first integrated, so
 ``import toptrack`` stays light; without numba, with ``TOPTRACK_NO_JIT=1`` in the
@@ -49,14 +55,19 @@ __all__ = [
     "Kernel",
     "KernelPiece",
     "KernelStep",
+    "bisect_key",
     "envelope_velocity",
     "first_failure",
     "invert_one",
     "invert_steps",
     "mvc_pairs",
     "mvc_point",
+    "pair_mvc",
     "profile_points",
     "profile_rows",
+    "run_steps",
+    "tangent_values",
+    "velocity_values",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -71,6 +82,9 @@ _TAB_E = np.ascontiguousarray(VERNER98.e)
 _TAB_C = np.ascontiguousarray(VERNER98.c)
 _ORDER = VERNER98.order
 _MARGIN = 1.0 / 16.0  # extrapolation allowed beyond the path's ends, in stretch lengths
+# interior points of the Hermite continuous extension (Chebyshev–Lobatto points of degree 4)
+_HERMITE_THETA = 0.5 - 0.5 * np.cos(np.pi * np.arange(1, 4) / 4.0)
+_HERMITE_EVALS = _HERMITE_THETA.size * (VERNER98.b.size + 1) + 1  # re-steps, then f at the ends
 
 _EPS = float(np.finfo(float).eps)
 _NOISE = 64.0 * _EPS
@@ -597,10 +611,13 @@ def step_scan(
     result: FloatArray,
 ) -> int:
     """One accepted adaptive step from ``(t, σ, ṡ)`` with ``|h| = h_try`` first, its
-    continuous extension's anchors (``node``, ``(2, 17)``) and its earliest event.
+    continuous extension's anchors (``node``, ``(2, 17)``: :func:`hermite_nodes`, or the exact
+    re-steps of :func:`rk_nodes` where an event function is at or below zero on those) and its
+    earliest event.
 
     ``result`` = (t₁, σ₁, ṡ₁, next |h|, θ of the event or NaN, event index or -1,
-    right-hand-side evaluations).  Returns 0, or 1 if the step size collapsed.
+    right-hand-side evaluations, 1 if the anchors are the exact re-steps else 0).  Returns 0,
+    or 1 if the step size collapsed.
     """
     buf = np.empty(4)
     kk = np.empty((tab_b.size, 2))
@@ -658,62 +675,78 @@ def step_scan(
     result[1] = y1s
     result[2] = y1v
     result[3] = min(h * factor, max_step)
-    rk_nodes(
-        edges,
-        coef,
-        ndeg,
-        acols,
-        order_,
-        bound,
-        origin,
-        wlo,
-        whi,
-        ys,
-        yv,
-        hs,
-        y1s,
-        y1v,
-        node,
-    )
-    evals += (cheb.size - 2) * tab_b.size
+    # the continuous extension: Hermite anchors (three re-steps), exact re-steps to every
+    # anchor where an event function is at or below zero on them (see hermite_nodes)
+    hermite_nodes(
+        edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
+        kk[0, 1], node, buf, kk,
+    )  # fmt: skip
+    evals += _HERMITE_EVALS
+    result[7] = 0.0
+    suspect = scan_events(
+        edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
+        whi, kinds, rows, sides, values, direction, s_limit, node, result,
+    )  # fmt: skip
+    if suspect:
+        rk_nodes(
+            edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
+            node,
+        )  # fmt: skip
+        evals += (cheb.size - 2) * tab_b.size
+        result[7] = 1.0
+        scan_events(
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
+            wlo, whi, kinds, rows, sides, values, direction, s_limit, node, result,
+        )  # fmt: skip
     result[6] = evals
-    # -- the earliest event on the continuous extension ------------------------------
+    return 0
+
+
+@_jit
+def scan_events(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    node: FloatArray,
+    result: FloatArray,
+) -> bool:
+    """The earliest event on a step's continuous extension (anchors ``node``): θ in
+    ``result[4]`` (NaN if none) and its index in ``result[5]`` (-1).  Returns whether any
+    event function is at or below zero (or NaN) at any anchor."""
     ne = kinds.size
     npt = cheb.size
     g = np.empty((ne, npt))
     co = np.empty(coef.shape[2])
     col = np.empty(ne)
+    suspect = False
     for p in range(npt):
         event_values(
-            edges,
-            coef,
-            ndeg,
-            m,
-            r,
-            lo,
-            hi,
-            elo,
-            ehi,
-            active_row,
-            order_,
-            bound,
-            origin,
-            wlo,
-            whi,
-            kinds,
-            rows,
-            sides,
-            values,
-            direction,
-            s_limit,
-            node[0, p],
-            node[1, p],
-            co,
-            col,
-            -1,
-        )
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
+            wlo, whi, kinds, rows, sides, values, direction, s_limit, node[0, p],
+            node[1, p], co, col, -1,
+        )  # fmt: skip
         for e in range(ne):
             g[e, p] = col[e]
+            if not (col[e] > 0.0):
+                suspect = True
     st = np.empty(2)
     best_theta = inf
     best_e = -1
@@ -742,7 +775,213 @@ def step_scan(
             break
     result[4] = best_theta if best_e >= 0 else nan
     result[5] = best_e
-    return 0
+    return suspect
+
+
+@_jit
+def hermite_nodes(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    ys: float,
+    yv: float,
+    h: float,
+    y1s: float,
+    y1v: float,
+    f0: float,
+    out: FloatArray,
+    buf: FloatArray,
+    kk: FloatArray,
+) -> None:
+    """The continuous extension's anchors from the Hermite interpolant (degree 9) of the
+    values and derivatives at θ = 0, ``_HERMITE_THETA`` and 1: the step's ends, re-steps to
+    the three interior points (``kk`` is overwritten), ``f0`` = s̈ at the start.
+
+    Its error is of the step's order (9): on the UR5 and Panda benchmark curves it is below
+    0.1·rtol of the state, against the exact re-steps of :func:`rk_nodes` (which cost 15
+    re-steps instead of 3) — which :func:`step_scan` uses instead wherever an event function
+    is at or below zero at an anchor, so that events are located on those."""
+    nh = _HERMITE_THETA.size + 2
+    z = np.empty(2 * nh)
+    val = np.empty((2, nh))
+    der = np.empty((2, nh))
+    res = np.empty(4)
+    val[0, 0] = ys
+    val[1, 0] = yv
+    der[0, 0] = h * yv
+    der[1, 0] = h * f0
+    for i in range(1, nh - 1):
+        rk(
+            edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv,
+            _HERMITE_THETA[i - 1] * h, res, buf, kk,
+        )  # fmt: skip
+        val[0, i] = res[0]
+        val[1, i] = res[1]
+    val[0, nh - 1] = y1s
+    val[1, nh - 1] = y1v
+    for i in range(1, nh):
+        der[0, i] = h * val[1, i]
+        der[1, i] = h * accel(
+            edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, val[0, i], val[1, i], buf
+        )
+    for i in range(nh):
+        theta_i = 0.0 if i == 0 else (1.0 if i == nh - 1 else _HERMITE_THETA[i - 1])
+        z[2 * i] = theta_i
+        z[2 * i + 1] = theta_i
+    n2 = 2 * nh
+    q = np.empty(n2)
+    for c in range(2):
+        # Newton's divided differences on the doubled nodes (in place: q[i] = f[z_0..z_i])
+        for i in range(n2):
+            q[i] = val[c, i // 2]
+        for i in range(n2 - 1, 0, -1):  # first order
+            if z[i] == z[i - 1]:
+                q[i] = der[c, i // 2]
+            else:
+                q[i] = (q[i] - q[i - 1]) / (z[i] - z[i - 1])
+        for j in range(2, n2):
+            for i in range(n2 - 1, j - 1, -1):
+                q[i] = (q[i] - q[i - 1]) / (z[i] - z[i - j])
+        out[c, 0] = val[c, 0]
+        out[c, cheb.size - 1] = val[c, nh - 1]
+        for p in range(1, cheb.size - 1):
+            x = cheb[p]
+            acc = q[n2 - 1]
+            for i in range(n2 - 2, -1, -1):
+                acc = acc * (x - z[i]) + q[i]
+            out[c, p] = acc
+
+
+@_jit
+def run_steps(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    t: float,
+    ys: float,
+    yv: float,
+    h_try: float,
+    rtol: float,
+    atol0: float,
+    atol1: float,
+    max_step: float,
+    meet: int,
+    m_origins: FloatArray,
+    m_increasing: IntArray,
+    m_key_off: IntArray,
+    m_keys: FloatArray,
+    m_step_off: IntArray,
+    m_nodes: FloatArray,
+    m_t0s: FloatArray,
+    m_hs: FloatArray,
+    m_spans: FloatArray,
+    m_slacks: FloatArray,
+    nodes: FloatArray,
+    results: FloatArray,
+) -> int:
+    """Up to ``nodes.shape[0]`` consecutive accepted steps of :func:`step_scan` from
+    ``(t, σ, ṡ)``, each continuing from the last with its proposed next size; stops after a
+    step with an event, after a step on whose continuous extension another curve (``meet``
+    = 1: the curves of :func:`envelope_velocity`'s arrays ``m_…``) is at or below this one
+    at an anchor after the start (the caller scans that step for the crossing), or when
+    the step size collapses.  Step ``i``'s anchors go to ``nodes[i]`` and its
+    :func:`step_scan` result to ``results[i]`` (``results[i, 7]`` = 1 if its anchors are
+    the exact re-steps, ``results[i, 8]`` = 1 if the crossing scan is needed — on exact
+    anchors, recomputed here if need be).  Returns the number of steps, and −(that + 1) if
+    the step size collapsed after them (``results[count, :3]`` then holds where)."""
+    npt = cheb.size
+    for i in range(nodes.shape[0]):
+        status = step_scan(
+            edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row, order_, bound,
+            origin, wlo, whi, kinds, rows, sides, values, direction, s_limit, t, ys, yv, h_try,
+            rtol, atol0, atol1, max_step, nodes[i], results[i],
+        )  # fmt: skip
+        if status != 0:
+            return -(i + 1)
+        results[i, 8] = 0.0
+        if meet == 1 and _meets(
+            origin, nodes[i], m_origins, m_increasing, m_key_off, m_keys, m_step_off,
+            m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+        ):  # fmt: skip
+            if results[i, 7] == 0.0:  # the crossing is located on the exact extension
+                rk_nodes(
+                    edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv,
+                    results[i, 0] - t, results[i, 1], results[i, 2], nodes[i],
+                )  # fmt: skip
+                results[i, 6] += (npt - 2) * tab_b.size
+                results[i, 7] = 1.0
+                scan_events(
+                    edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound,
+                    origin, wlo, whi, kinds, rows, sides, values, direction, s_limit,
+                    nodes[i], results[i],
+                )  # fmt: skip
+                if _meets(
+                    origin, nodes[i], m_origins, m_increasing, m_key_off, m_keys,
+                    m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+                ):  # fmt: skip
+                    results[i, 8] = 1.0
+            else:
+                results[i, 8] = 1.0
+        if results[i, 5] >= 0 or results[i, 8] != 0.0:
+            return i + 1
+        t, ys, yv, h_try = results[i, 0], results[i, 1], results[i, 2], results[i, 3]
+    return int(nodes.shape[0])
+
+
+@_jit
+def _meets(
+    origin: float,
+    node: FloatArray,
+    m_origins: FloatArray,
+    m_increasing: IntArray,
+    m_key_off: IntArray,
+    m_keys: FloatArray,
+    m_step_off: IntArray,
+    m_nodes: FloatArray,
+    m_t0s: FloatArray,
+    m_hs: FloatArray,
+    m_spans: FloatArray,
+    m_slacks: FloatArray,
+) -> bool:
+    """Whether another curve is at or below a step's anchors ``node`` after its start."""
+    npt = cheb.size
+    s_anchor = np.empty(npt)
+    other = np.empty(npt)
+    for p in range(npt):
+        s_anchor[p] = origin + node[0, p]
+    envelope_velocity(
+        s_anchor, m_origins, m_increasing, m_key_off, m_keys, m_step_off, m_nodes, m_t0s,
+        m_hs, m_spans, m_slacks, other,
+    )  # fmt: skip
+    for p in range(1, npt):  # noqa: SIM110 (numba)
+        if not math.isnan(other[p]) and other[p] - node[1, p] <= 0.0:
+            return True
+    return False
 
 
 @_jit
@@ -1105,6 +1344,249 @@ def profile_rows(
 
 
 @_jit
+def pair_mvc(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    j: int,
+    k: int,
+    s: float,
+) -> float:
+    """The MVC of one pair of rows alone at ``s`` — row ``j``'s lower candidate against row
+    ``k``'s upper one, or the static row ``j`` where ``j == k`` (as in :func:`mvc_point`):
+    the smooth branch of the MVC that this pair sets.  ``inf`` where the pair does not bound."""
+    cols = np.empty(8, dtype=np.int64)
+    for f in range(4):
+        cols[f] = f * m + j
+        cols[4 + f] = f * m + k
+    co = np.empty(8)
+    columns(edges, coef, ndeg, s, cols, co)
+    aj, bj, cj, dj = co[0], co[1], co[2], co[3]
+    ak, bk, ck, dk = co[4], co[5], co[6], co[7]
+    if j == k and aj == 0.0:
+        f_hi = inf
+        f_lo = inf
+        if math.isfinite(hi[j]):
+            f_hi = first_failure(-bj, -dj, hi[j] - cj)
+        if math.isfinite(lo[j]):
+            f_lo = first_failure(bj, dj, cj - lo[j])
+        return min(f_hi, f_lo)
+    if aj == 0.0 or ak == 0.0:
+        return inf
+    blj = lo[j] if aj > 0.0 else hi[j]
+    buk = hi[k] if ak > 0.0 else lo[k]
+    if not (math.isfinite(blj) and math.isfinite(buk)):
+        return inf
+    ij = 1.0 / aj
+    ik = 1.0 / ak
+    return first_failure(-bk * ik + bj * ij, -dk * ik + dj * ij, (buk - ck) * ik - (blj - cj) * ij)
+
+
+@_jit
+def admissible_bounds(
+    co: FloatArray, m: int, lo: FloatArray, hi: FloatArray, v: float, out: FloatArray
+) -> None:
+    """``out = (lower, upper)``: the admissible ``s̈`` at ``ṡ = v`` from every row with
+    ``a ≠ 0`` of the columns ``co`` (as ``rows.acceleration_bounds``; ±inf if none)."""
+    upper = inf
+    lower = -inf
+    for i in range(m):
+        ai = co[i]
+        if ai == 0.0:
+            continue
+        rest = co[m + i] * v * v + co[3 * m + i] * v + co[2 * m + i]
+        from_hi = (hi[i] - rest) / ai
+        from_lo = (lo[i] - rest) / ai
+        if ai > 0.0:
+            up, low = from_hi, from_lo
+        else:
+            up, low = from_lo, from_hi
+        if up < upper:  # noqa: PLR1730 (NaN: no bound, unlike min)
+            upper = up
+        if low > lower:  # noqa: PLR1730
+            lower = low
+    out[0] = lower
+    out[1] = upper
+
+
+@_jit
+def tangent_values(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    s: FloatArray,
+    h: float,
+    out: FloatArray,
+) -> None:
+    """The tangent function ``α − MVC·MVC′`` on the acceleration MVC at each ``s``: ``α`` the
+    admissible s̈ there (the middle of the bounds, which meet on the MVC), ``MVC′`` the central
+    difference (step ``h``) of the branch set by the pair binding at ``s``
+    (:func:`pair_mvc`); NaN where the MVC is not finite (as
+    ``switch_points._tangent_function``)."""
+    ncol = coef.shape[2]
+    co = np.empty(ncol)
+    a = np.empty((1, m))
+    b = np.empty((1, m))
+    c = np.empty((1, m))
+    d = np.empty((1, m))
+    lo2 = np.empty((1, m))
+    hi2 = np.empty((1, m))
+    work = np.empty((7, m))
+    bounds = np.empty(2)
+    for j in range(m):
+        lo2[0, j] = lo[j]
+        hi2[0, j] = hi[j]
+    for p in range(s.size):
+        every_column(edges, coef, ndeg, s[p], co)
+        for j in range(m):
+            a[0, j] = co[j]
+            b[0, j] = co[m + j]
+            c[0, j] = co[2 * m + j]
+            d[0, j] = co[3 * m + j]
+        v, bj, bk = mvc_point(a, b, c, d, lo2, hi2, 0, work)
+        if bj < 0 or not math.isfinite(v):
+            out[p] = nan
+            continue
+        admissible_bounds(co, m, lo, hi, v, bounds)
+        alpha = 0.5 * (min(max(bounds[1], -1e300), 1e300) + min(max(bounds[0], -1e300), 1e300))
+        plus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] + h)
+        minus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] - h)
+        out[p] = alpha - v * ((plus - minus) / (2.0 * h))
+
+
+@_jit
+def velocity_values(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    s: FloatArray,
+    out: FloatArray,
+) -> None:
+    """On the velocity-limit curve at each ``s``: the s̈ needed to follow it minus the
+    smallest admissible s̈ there (as ``switch_points._velocity_function``; NaN if ``r = 0``)."""
+    ncol = coef.shape[2]
+    co = np.empty(ncol)
+    bounds = np.empty(2)
+    for p in range(s.size):
+        if r == 0:
+            out[p] = nan
+            continue
+        every_column(edges, coef, ndeg, s[p], co)
+        best = inf
+        row = 0
+        for j in range(r):
+            e = co[4 * m + j]
+            if e > 0.0:
+                cap = ehi[j] / e
+            elif e < 0.0:
+                cap = elo[j] / e
+            else:
+                cap = inf
+            if math.isnan(cap):
+                cap = inf
+            if cap < best:
+                best = cap
+                row = j
+        v = best if math.isfinite(best) else 0.0
+        need = -co[4 * m + r + row] * v * v / co[4 * m + row]
+        admissible_bounds(co, m, lo, hi, v, bounds)
+        out[p] = need - bounds[0]
+
+
+@_jit
+def profile_key(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    rows: IntArray,
+    mode: int,
+    s: float,
+) -> int:
+    """One key of the boundary at ``s``, for locating where it changes: ``mode`` 0 the pair
+    setting the MVC of the rows ``rows`` alone (:func:`profile_rows`), 1 the pair setting the
+    MVC, 2 the binding velocity row, 3 whether the acceleration part binds (numbered as
+    ``switch_points.find_switch_points``' keys)."""
+    x = np.empty(1)
+    x[0] = s
+    acc = np.empty(1)
+    pair = np.empty((1, 2), dtype=np.int64)
+    if mode == 0:
+        profile_rows(edges, coef, ndeg, m, lo, hi, rows, x, acc, pair)
+        return int(pair[0, 0] * (m + 1) + pair[0, 1])
+    vel = np.empty(1)
+    vrow = np.empty(1, dtype=np.int64)
+    profile_points(edges, coef, ndeg, m, r, lo, hi, elo, ehi, x, acc, pair, vel, vrow)
+    if mode == 1:
+        return int(pair[0, 0] * (m + 1) + pair[0, 1])
+    if mode == 2:
+        return int(vrow[0])
+    return 1 if acc[0] < vel[0] else 0
+
+
+@_jit
+def bisect_key(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    rows: IntArray,
+    mode: int,
+    a: float,
+    b: float,
+) -> float:
+    """Where :func:`profile_key` first changes between ``a`` and ``b`` (whose keys differ),
+    to round-off: ``switch_points._bisect`` compiled — each pass evaluates the key at the 31
+    interior points of ``numpy.linspace(a, b, 33)`` and keeps the interval where it first
+    differs from ``a``'s (where the key flickers, as beside a cusp, the first change is the
+    one kept, as there)."""
+    key_a = profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, a)
+    for _ in range(80):
+        step = (b - a) / 32.0
+        prev = a
+        found = False
+        any_inside = False
+        for i in range(1, 32):
+            x = i * step + a
+            if not (a < x < b) or x == prev:  # (numpy.unique of the points inside)
+                continue
+            any_inside = True
+            if profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, x) != key_a:
+                b = x
+                a = prev
+                found = True
+                break
+            prev = x
+        if not any_inside:
+            break
+        if not found:
+            a = prev
+    return 0.5 * (a + b)
+
+
+@_jit
 def envelope_velocity(
     s: FloatArray,
     origins: FloatArray,
@@ -1157,6 +1639,22 @@ def envelope_velocity(
             if math.isnan(best) or (not math.isnan(v) and v < best):
                 best = v
         out[p] = best
+
+
+_NO_MEET = (
+    np.zeros(0),
+    np.zeros(0, dtype=np.int64),
+    np.zeros(1, dtype=np.int64),
+    np.zeros(0),
+    np.zeros(1, dtype=np.int64),
+    np.zeros((0, 2, _DENSE + 1)),
+    np.zeros(0),
+    np.zeros(0),
+    np.zeros((0, 2)),
+    np.zeros(0),
+)
+"""Empty curve arrays for :func:`run_steps` without crossings to scan (typed as the real
+ones, so that both calls share one compiled version)."""
 
 
 @dataclass
@@ -1292,8 +1790,6 @@ class KernelPiece:
         self.rtol = float(rtol)
         self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (2,)).astype(float)
         self.n_evals = 0
-        self._node = np.empty((2, _DENSE + 1))
-        self._result = np.empty(7)
 
     def _count(self, n: int) -> None:
         self.n_evals += n
@@ -1339,56 +1835,57 @@ class KernelPiece:
         return out[:2].copy()
 
     def nodes(self, y0: FloatArray, h: float, y1: FloatArray) -> FloatArray:
+        """The anchors of a step cut at an event (:meth:`KernelStep.truncate`): the Hermite
+        extension (:func:`hermite_nodes`; before its event the right-hand side is smooth)."""
         out = np.empty((2, _DENSE + 1))
-        rk_nodes(*self._rhs_args(), float(y0[0]), float(y0[1]), h, float(y1[0]), float(y1[1]), out)
-        self._count((_DENSE - 1) * _TAB_B.size)
+        buf = np.empty(4)
+        kk = np.empty((_TAB_B.size, 2))
+        args = self._rhs_args()
+        f0 = accel(*args, float(y0[0]), float(y0[1]), buf)
+        hermite_nodes(
+            *args, float(y0[0]), float(y0[1]), h, float(y1[0]), float(y1[1]), f0, out, buf, kk
+        )
+        self._count(_HERMITE_EVALS + 1)
         return out
 
-    def step(
-        self, t: float, y: FloatArray, h: float, max_step: float = math.inf
-    ) -> tuple[int, KernelStep | None, float, float, int]:
-        """One accepted step: ``(status, step, next |h|, θ of the earliest event or NaN,
-        its index or -1)``; status 1: the step size collapsed (``step`` is ``None``)."""
+    def run(
+        self, t: float, y: FloatArray, h: float, meet: tuple[Any, ...] | None, count: int
+    ) -> tuple[list[tuple[KernelStep, float, float, int, bool]], bool]:
+        """Up to ``count`` consecutive accepted steps in one compiled call
+        (:func:`run_steps`): ``[(step, next |h|, θ of its earliest event or NaN, its index
+        or -1, whether another curve of ``meet`` — a ``CurveSet``'s packed arrays — may
+        cross it)]``, stopping after the first step with an event or a possible crossing;
+        and whether the step size collapsed after them."""
         k = self.k
-        node = np.empty((2, _DENSE + 1))
-        res = self._result
-        status = step_scan(
-            k.edges,
-            k.coef,
-            k.ndeg,
-            self.acols,
-            k.m,
-            k.r,
-            k.lo,
-            k.hi,
-            k.elo,
-            k.ehi,
-            self.row,
-            self.order,
-            self.bound,
-            self.origin,
-            self.wlo,
-            self.whi,
-            self.kinds,
-            self.rows,
-            self.sides,
-            self.values,
-            self.direction,
-            self.s_limit,
-            t,
-            float(y[0]),
-            float(y[1]),
-            h,
-            self.rtol,
-            float(self.atol[0]),
-            float(self.atol[1]),
-            max_step,
-            node,
-            res,
-        )
-        self._count(int(res[6]))
-        if status != 0:
-            return status, None, math.nan, math.nan, -1
-        y1 = np.array([res[1], res[2]])
-        step = KernelStep(self, t, float(res[0]) - t, y.copy(), y1, node)
-        return 0, step, float(res[3]), float(res[4]), int(res[5])
+        nodes = np.empty((count, 2, _DENSE + 1))
+        results = np.empty((count + 1, 9))
+        packed = meet if meet is not None else _NO_MEET
+        compiled: Any = run_steps
+        done = compiled(
+            k.edges, k.coef, k.ndeg, self.acols, k.m, k.r, k.lo, k.hi, k.elo, k.ehi,
+            self.row, self.order, self.bound, self.origin, self.wlo, self.whi, self.kinds,
+            self.rows, self.sides, self.values, self.direction, self.s_limit, t,
+            float(y[0]), float(y[1]), h, self.rtol, float(self.atol[0]),
+            float(self.atol[1]), math.inf, 0 if meet is None else 1, *packed, nodes, results,
+        )  # fmt: skip
+        collapsed = done < 0
+        n = -done - 1 if collapsed else done
+        out = []
+        y0 = np.asarray(y, dtype=float).copy()
+        for i in range(n):
+            res = results[i]
+            self._count(int(res[6]))
+            y1 = np.array([res[1], res[2]])
+            out.append(
+                (
+                    KernelStep(self, t, float(res[0]) - t, y0, y1, nodes[i]),
+                    float(res[3]),
+                    float(res[4]),
+                    int(res[5]),
+                    bool(res[8]),
+                )
+            )
+            t, y0 = float(res[0]), y1
+        if collapsed:
+            self._count(int(results[n, 6]))
+        return out, collapsed

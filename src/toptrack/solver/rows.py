@@ -21,7 +21,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..limits.base import Coefficients
 
-__all__ = ["Bounds", "MaxVelocity", "acceleration_bounds", "max_velocity", "row_noise"]
+__all__ = [
+    "Bounds",
+    "MaxVelocity",
+    "acceleration_bounds",
+    "max_velocity",
+    "pair_max_velocity",
+    "row_noise",
+]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -168,6 +175,34 @@ def _compiled_mvc() -> Any:
 
     note_compiled()
     return mvc_pairs
+
+
+def pair_max_velocity(co: Coefficients, pair: NDArray[np.int64]) -> FloatArray:
+    """At each point of ``co``: the MVC of the pair ``pair[i] = (j, k)`` of rows alone — row
+    ``j``'s lower candidate against row ``k``'s upper one, or the static row ``j`` where
+    ``j == k`` and ``a_j = 0`` (as :func:`max_velocity` numbers its pairs): the smooth branch
+    of the MVC that pair sets; ``inf`` where it does not bound (or ``pair`` is -1)."""
+    count = co.a.shape[0]
+    idx = np.arange(count)
+    j, k = np.clip(pair[:, 0], 0, None), np.clip(pair[:, 1], 0, None)
+    aj, bj, cj, dj = co.a[idx, j], co.b[idx, j], co.c[idx, j], co.d[idx, j]
+    ak, bk, ck, dk = co.a[idx, k], co.b[idx, k], co.c[idx, k], co.d[idx, k]
+    lo_j, hi_j, lo_k, hi_k = co.lo[idx, j], co.hi[idx, j], co.lo[idx, k], co.hi[idx, k]
+    blj = np.where(aj > 0, lo_j, hi_j)
+    buk = np.where(ak > 0, hi_k, lo_k)
+    usable = (aj != 0) & (ak != 0) & np.isfinite(blj) & np.isfinite(buk)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ij = np.where(aj != 0, 1.0 / aj, 0.0)
+        ik = np.where(ak != 0, 1.0 / ak, 0.0)
+        qc = np.where(usable, (buk - ck) * ik - (blj - cj) * ij, 0.0)
+    out = np.where(usable, _first_failure(-bk * ik + bj * ij, -dk * ik + dj * ij, qc), np.inf)
+    static = (j == k) & (aj == 0)
+    if np.any(static):
+        f_hi = _first_failure(-bj, -dj, np.where(np.isfinite(hi_j), hi_j - cj, np.inf))
+        f_lo = _first_failure(bj, dj, np.where(np.isfinite(lo_j), cj - lo_j, np.inf))
+        out = np.where(static, np.minimum(f_hi, f_lo), out)
+    out = np.where((pair[:, 0] < 0) | (pair[:, 1] < 0), np.inf, out)
+    return np.asarray(out, dtype=float)
 
 
 def max_velocity(co: Coefficients) -> MaxVelocity:

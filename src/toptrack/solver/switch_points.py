@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 from ..integrate.scalar import brentq
 from ..limits.base import Coefficients, ProjectedLimits
 from .curves import compiled_kernel, safe_evaluate
-from .rows import acceleration_bounds, max_velocity
+from .rows import acceleration_bounds, max_velocity, pair_max_velocity
 
 __all__ = [
     "SwitchPoint",
@@ -110,22 +110,49 @@ def _mvc_at(limits: ProjectedLimits, s: float) -> tuple[float, float, tuple[int,
 
 
 def _tangent_function(limits: ProjectedLimits, s: FloatArray, h: float) -> FloatArray:
-    """``α(s) − MVC(s)·MVC′(s)`` on the acceleration MVC (central differences for MVC′)."""
-    mid = boundary_profile(limits, s)
-    plus = boundary_profile(limits, s + h)
-    minus = boundary_profile(limits, s - h)
+    """``α(s) − MVC(s)·MVC′(s)`` on the acceleration MVC: ``α`` the single admissible s̈
+    there, ``MVC′`` the central difference (step ``h``) of the branch of the MVC set by the
+    pair of rows binding at ``s`` (the smooth curve whose tangency is sought; beside a kink
+    the MVC itself is the lower of two branches).  NaN where the MVC is infinite."""
+    ss = np.atleast_1d(np.asarray(s, dtype=float))
+    kernel = compiled_kernel(limits)
+    if kernel is not None and ss.size and _inside(kernel, ss - h) and _inside(kernel, ss + h):
+        from .kernel import tangent_values
+
+        out = np.empty(ss.size)
+        k = kernel
+        tangent_values(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, float(h), out)
+        return out
+    mid = boundary_profile(limits, ss)
     v = mid.mvc_acc
+    plus = pair_max_velocity(safe_evaluate(limits, ss + h), mid.pair)
+    minus = pair_max_velocity(safe_evaluate(limits, ss - h), mid.pair)
     with np.errstate(invalid="ignore"):
-        slope = (plus.mvc_acc - minus.mvc_acc) / (2 * h)
-    co = safe_evaluate(limits, s)
+        slope = (plus - minus) / (2 * h)
+    co = safe_evaluate(limits, ss)
     bd = acceleration_bounds(co, np.where(np.isfinite(v), v, 0.0))
     alpha = 0.5 * (np.clip(bd.upper, -1e300, 1e300) + np.clip(bd.lower, -1e300, 1e300))
     with np.errstate(invalid="ignore"):  # an infinite MVC: NaN, no tangent point there
-        return np.asarray(alpha - v * slope, dtype=float)
+        out = np.asarray(alpha - v * slope, dtype=float)
+    return np.where(np.isfinite(v) & (mid.pair[:, 0] >= 0), out, np.nan)
+
+
+def _inside(kernel: Any, s: FloatArray) -> bool:
+    """Whether the compiled kernel's stretches cover every point of ``s``."""
+    return bool(kernel.edges[0] <= s.min() and s.max() <= kernel.edges[-1])
 
 
 def _velocity_function(limits: ProjectedLimits, s: FloatArray) -> FloatArray:
     """On the velocity-limit curve: (s̈ needed to follow it) − (smallest admissible s̈)."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    kernel = compiled_kernel(limits)
+    if kernel is not None and s.size and _inside(kernel, s):
+        from .kernel import velocity_values
+
+        out = np.empty(s.size)
+        k = kernel
+        velocity_values(k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, s, out)
+        return out
     prof = boundary_profile(limits, s)
     co = safe_evaluate(limits, s)
     v = np.where(np.isfinite(prof.vlc), prof.vlc, 0.0)
@@ -397,6 +424,15 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     moving = np.nonzero(scale > 1e-12 * float(np.max(scale, initial=0.0)))[0]
     if moving.size == 0:
         return []
+    # a cusp in a sampling interval needs every coordinate's q′ near 0 at one of its ends:
+    # within a few times q′'s change over it and its neighbours (q″ is smooth on the scale of
+    # three intervals) — a sign change of one coordinate elsewhere is not refined
+    change = np.abs(np.diff(dq[:, moving], axis=0))
+    local = change.copy()
+    local[1:] = np.maximum(local[1:], change[:-1])
+    local[:-1] = np.maximum(local[:-1], change[1:])
+    ends = np.minimum(np.abs(dq[:-1, moving]), np.abs(dq[1:, moving]))
+    possible = np.all(ends <= 4 * local + 1e-9 * scale[moving], axis=1)
     candidates: list[float] = []
     for j in moving:
         col = dq[:, j]
@@ -405,7 +441,7 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
         def dq_j(x: float, j: int = int(j)) -> float:
             return float(dq_of(np.array([x]))[0, j])
 
-        for i in np.nonzero(np.sign(col[:-1]) * np.sign(col[1:]) < 0)[0]:
+        for i in np.nonzero((np.sign(col[:-1]) * np.sign(col[1:]) < 0) & possible)[0]:
             candidates.append(
                 _root(
                     dq_j,
@@ -652,31 +688,51 @@ def find_switch_points(
     transitions = acc_binding[:-1] != acc_binding[1:]
     kernel = compiled_kernel(limits)
 
+    no_rows = np.zeros(0, dtype=np.int64)
+
+    def locate(mode: int, keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> float:
+        """Where the key ``mode`` of :func:`toptrack.solver.kernel.profile_key` (``keys``
+        on the numpy path) changes between ``a`` and ``b``."""
+        if kernel is None or not _inside(kernel, np.array([a, b])):
+            return _bisect(keys, a, b)
+        from .kernel import bisect_key
+
+        k = kernel
+        return float(
+            bisect_key(
+                k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, no_rows, mode, a, b
+            )
+        )
+
     def kink(i: int) -> float:
         """Where the pair setting the MVC changes between ``grid[i]`` and ``grid[i + 1]``:
         bisected on the MVC of the (at most four) rows of the two pairs alone, which is
         checked on every pair either side of the result; else on every pair."""
         a, b = float(grid[i]), float(grid[i + 1])
         rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
-        if kernel is None or rows.min() < 0:
-            return _bisect(pair_key, a, b)
-        few_key = _rows_pair_key(kernel, rows, limits.m)
-        x = _bisect(few_key, a, b)
+        if kernel is None or rows.min() < 0 or not _inside(kernel, np.array([a, b])):
+            return locate(1, pair_key, a, b)
+        from .kernel import bisect_key
+
+        k = kernel
+        x = float(
+            bisect_key(k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, rows, 0, a, b)
+        )
         delta = 64 * _EPS * max(abs(x), length)
         ends = np.array([max(x - delta, a), min(x + delta, b)])
-        few = few_key(ends)
+        few = _rows_pair_key(kernel, rows, limits.m)(ends)
         if few[0] != few[1] and np.array_equal(pair_key(ends), few):
             return x
-        return _bisect(pair_key, a, b)
+        return locate(1, pair_key, a, b)
 
     for i in np.nonzero(kinks | vkinks | transitions)[0]:
         a, b = float(grid[i]), float(grid[i + 1])
         if kinks[i]:
             add(kink(int(i)), "kink")
         if vkinks[i]:
-            add(_bisect(vrow_key, a, b), "velocity kink")
+            add(locate(2, vrow_key, a, b), "velocity kink")
         if transitions[i]:
-            add(_bisect(binding_key, a, b), "transition")
+            add(locate(3, binding_key, a, b), "transition")
     # velocity switch points: following the VLC becomes possible again
     vel = ~acc_binding & np.isfinite(prof.vlc)
     if np.any(vel):
