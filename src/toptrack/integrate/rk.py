@@ -74,20 +74,36 @@ def rk_step(
     ``y`` has shape ``(d, N)``; ``h`` is a scalar or an array of ``N`` step sizes (one per
     column).  Returns ``(y_new, error_estimate)``, both ``(d, N)``.
     """
-    a, c = tableau.a, tableau.c
+    c = tableau.c
     hh = np.asarray(h, dtype=float)
     k = np.empty((tableau.stages, *y.shape))
+    flat = k.reshape(tableau.stages, -1)
     # a stage may be non-finite (a singular right-hand side): the step is then rejected
     with np.errstate(invalid="ignore", over="ignore"):
         k[0] = fun(t, y)
-        for i in range(1, tableau.stages):
-            row = a[i, :i]
-            nz = np.nonzero(row)[0]
-            incr = np.tensordot(row[nz], k[nz], axes=1)
+        for i, (nz, row) in enumerate(_stage_rows(tableau), start=1):
+            incr = (row @ flat[nz]).reshape(y.shape)
             k[i] = fun(t + c[i] * hh, y + hh * incr)
-        y_new = y + hh * np.tensordot(tableau.b, k, axes=1)
-        err = hh * np.tensordot(tableau.e, k, axes=1)
+        y_new = y + hh * (tableau.b @ flat).reshape(y.shape)
+        err = hh * (tableau.e @ flat).reshape(y.shape)
     return y_new, err
+
+
+_STAGE_ROWS: dict[int, tuple[Tableau, list[tuple[NDArray[np.int64], FloatArray]]]] = {}
+
+
+def _stage_rows(tableau: Tableau) -> list[tuple[NDArray[np.int64], FloatArray]]:
+    """For each stage after the first: the earlier stages it uses and their coefficients
+    (computed once per tableau object)."""
+    entry = _STAGE_ROWS.get(id(tableau))
+    if entry is None or entry[0] is not tableau:
+        rows = []
+        for i in range(1, tableau.stages):
+            nz = np.nonzero(tableau.a[i, :i])[0]
+            rows.append((nz, np.ascontiguousarray(tableau.a[i, nz])))
+        entry = (tableau, rows)
+        _STAGE_ROWS[id(tableau)] = entry
+    return entry[1]
 
 
 def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatArray:

@@ -205,11 +205,20 @@ class UrdfSystem(System):
 
     # -- dynamics ---------------------------------------------------------------------
     def _each(self, fn: Any, *arrays: ArrayLike) -> FloatArray:
+        """``fn`` of each point's rows of ``arrays`` (``(..., n)`` each), stacked: the results
+        are copied straight into one array (Pinocchio returns views of its ``data``)."""
         arrs = [np.asarray(a, dtype=float) for a in arrays]
         lead = arrs[0].shape[:-1]
         flat = [a.reshape(-1, self.n) for a in arrs]
-        rows = [fn(*(f[k] for f in flat)) for k in range(flat[0].shape[0])]
-        out = np.asarray(rows, dtype=float)
+        count = flat[0].shape[0]
+        if count == 0:  # (as numpy.asarray of no rows)
+            return np.zeros(lead, dtype=float)
+        points = iter(zip(*flat, strict=True))
+        first = np.array(fn(*next(points)), dtype=float)
+        out = np.empty((count, *first.shape))
+        out[0] = first
+        for k, args in enumerate(points, start=1):
+            out[k] = fn(*args)
         return out.reshape(*lead, *out.shape[1:])
 
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
@@ -244,22 +253,25 @@ class UrdfSystem(System):
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
         """``τ = RNEA(q, q̇, q̈)``."""
         pin, model, data = self._pin, self.model, self.data
-        return self._each(
-            lambda x, w, y: np.array(pin.rnea(model, data, self.pin_configuration(x), w, y)),
-            q,
-            v,
-            a,
-        )
+        rnea = pin.rnea
+        if self._simple:
+            return self._each(lambda x, w, y: rnea(model, data, x, w, y), q, v, a)
+        conf = self.pin_configuration
+        return self._each(lambda x, w, y: rnea(model, data, conf(x), w, y), q, v, a)
 
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, force: ArrayLike) -> FloatArray:
         """``q̈ = ABA(q, q̇, τ)`` (Featherstone's articulated-body algorithm)."""
         pin, model, data = self._pin, self.model, self.data
-        return self._each(
-            lambda x, w, t: np.array(pin.aba(model, data, self.pin_configuration(x), w, t)),
-            q,
-            v,
-            force,
-        )
+        aba = pin.aba
+        if self._simple and np.ndim(q) == 1:  # one state (the simulation's right-hand side)
+            return np.array(
+                aba(model, data, *(np.asarray(x, dtype=float) for x in (q, v, force))),
+                dtype=float,
+            )
+        if self._simple:
+            return self._each(lambda x, w, t: aba(model, data, x, w, t), q, v, force)
+        conf = self.pin_configuration
+        return self._each(lambda x, w, t: aba(model, data, conf(x), w, t), q, v, force)
 
     def path_coefficients(
         self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike
