@@ -41,7 +41,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..integrate.rk import DENSE_NODES, DENSE_WEIGHTS, Step, barycentric
+from ..integrate.rk import DENSE_NODES, DENSE_WEIGHTS, Step
 from ..integrate.scalar import BRENT_WORK, brent_advance, brent_work
 from ..integrate.tableaus import VERNER98
 from .jit import jit_enabled
@@ -220,6 +220,40 @@ def accel(
     if order_ == 2:
         return float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
     return float(-buf[1] * sd * sd / buf[0])
+
+
+@_jit
+def accel_points(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    sigma: FloatArray,
+    sd: FloatArray,
+    out: FloatArray,
+) -> None:
+    """:func:`accel` at each state ``(σ[i], ṡ[i])``."""
+    buf = np.empty(4)
+    for i in range(sigma.size):
+        out[i] = accel(
+            edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, sigma[i], sd[i], buf
+        )
+
+
+@_jit
+def dense_points(node: FloatArray, t0: float, h: float, t: FloatArray, out: FloatArray) -> None:
+    """:func:`dense` at the times ``t`` of the step ``[t0, t0 + h]`` (``out`` is ``(2, N)``):
+    ``rk.barycentric`` compiled."""
+    st = np.empty(2)
+    for i in range(t.size):
+        dense(node, (t[i] - t0) / h, st)
+        out[0, i] = st[0]
+        out[1, i] = st[1]
 
 
 @_jit
@@ -1738,7 +1772,21 @@ class KernelStep(Step):
         return self._nodes
 
     def __call__(self, t: ArrayLike) -> FloatArray:
-        return barycentric(self._node_values(), self.t0, self.h, t)
+        tt = np.asarray(t, dtype=float)
+        flat = np.ascontiguousarray(tt.ravel())
+        out = np.empty((2, flat.size))
+        dense_points(self._node_values(), self.t0, self.h, flat, out)
+        return out[:, 0] if tt.ndim == 0 else out.reshape(2, *tt.shape)
+
+    def path_acceleration(self, sigma: FloatArray, sd: FloatArray) -> FloatArray:
+        """``s̈`` of the step's piece at states ``(σ, ṡ)`` (its active row at its bound, as
+        ``PhaseRhs.acceleration``), compiled."""
+        s_arr = np.ascontiguousarray(sigma, dtype=float).ravel()
+        out = np.empty(s_arr.size)
+        accel_points(
+            *self.piece._rhs_args(), s_arr, np.ascontiguousarray(sd, dtype=float).ravel(), out
+        )
+        return out
 
     def truncate(self, t: float) -> KernelStep:
         if t == self.t1:

@@ -99,6 +99,10 @@ class TimeLaw:
             s_seg = seg.rhs.origin + y[0]
             s[mask] = s_seg if window is None else np.clip(s_seg, window[0], window[1])
             sd[mask] = y[1]
-            co = seg.rhs.coefficients(y[0])
-            sdd[mask] = seg.rhs.acceleration(co, y[1])
+            fast = getattr(seg.step, "path_acceleration", None)  # (compiled steps)
+            if fast is not None:
+                sdd[mask] = fast(y[0], y[1])
+            else:
+                co = seg.rhs.coefficients(y[0])
+                sdd[mask] = seg.rhs.acceleration(co, y[1])
         return s, sd, sdd
