@@ -232,3 +232,23 @@ def test_a_round_off_root_beside_a_pchip_knot_is_on_the_knot(n: int, seed: int) 
     value, err = extrapolated_time(rows, -amax, amax, 0.0, 1.0)
     sol = toptrack.solve(toptrack.Problem(system, path, [AccelerationLimit(amax)]))
     agree(sol, value, err)
+
+
+@pytest.mark.slow
+def test_a_knot_switch_point_on_a_nearly_singular_row_starts() -> None:
+    """A random 2-DOF arm under torque limits on a PCHIP path: at the knot s = 0.75 the MVC
+    from the left is set by Q1 and by Q2, whose inertia is 0.0055 there (it vanishes at
+    s ≈ 0.7558).  The backward curve of the knot's switch point starts exactly on the MVC,
+    where the two bounds of s̈ agree only to Q2's round-off over its inertia (4.9e-12 apart,
+    against 2.9e-12 allowed when the tolerance was relative to s̈ alone): the start was
+    taken for an empty interval, no curve covered s = 0.7118 … 0.75 and the solve failed.
+    (An independent RK4 integration of dṡ/ds = s̈_min/ṡ from the knot leaves the MVC at once
+    and runs on; so does the solver's curve started 1e-12 below it.)"""
+    from models import random_arm
+
+    system, lim = random_arm(2, 7)
+    path = SplinePath(np.random.default_rng(107).uniform(-1.0, 1.0, (5, 2)), interpolation="pchip")
+    rows = _torque_rows(system, path)
+    value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
+    agree(sol, value, err)

@@ -599,6 +599,21 @@ def _follow_velocity(
     return None, "the velocity limit cannot be followed"
 
 
+def _bounds_noise(co: Coefficients, sd: float, bd: Any) -> float:
+    """Round-off of the admissible interval ``[lower, upper]`` of s̈ at one state: each bound
+    is ``(B − b ṡ² − d ṡ − c)/a`` of its row, so its error is the row's round-off
+    (:func:`toptrack.solver.rows.row_noise`) over ``|a|`` — large where the row's inertia is
+    small (beside a singular point) — and at least 16 times the noise of the values."""
+    up, lo = float(bd.upper[0]), float(bd.lower[0])
+    floor = _NOISE * max(abs(up), abs(lo)) * 16
+    if not (math.isfinite(up) and math.isfinite(lo)):
+        return floor
+    ru, rl = int(bd.upper_row[0]), int(bd.lower_row[0])
+    noise = row_noise(co, np.array([sd]), np.array([up]))[0]
+    a = np.abs(co.a[0])
+    return max(floor, float(noise[ru] / a[ru] + noise[rl] / a[rl]))
+
+
 def initial_active(
     limits: ProjectedLimits, s: float, sd: float, mode: int, direction: int = 1
 ) -> tuple[Active | None, str]:
@@ -613,7 +628,7 @@ def initial_active(
         k = int(bd.static_row[0])
         return None, f"{names[k]} is out of its bounds whatever the acceleration"
     up, lo = float(bd.upper[0]), float(bd.lower[0])
-    if up < lo - _NOISE * max(abs(up), abs(lo)) * 16:
+    if up < lo - _bounds_noise(co, sd, bd):
         ru, rl = int(bd.upper_row[0]), int(bd.lower_row[0])
         return None, (
             f"no admissible acceleration: {names[ru]} allows s̈ ≤ {up:.6g} but "
