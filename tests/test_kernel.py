@@ -13,6 +13,7 @@ tolerance, not to round-off.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -447,13 +448,14 @@ def test_batched_compiled_steps_equal_one_step_per_call(monkeypatch: pytest.Monk
 def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """``kernel.hermite_nodes`` (the degree-9 Hermite interpolant of the step's ends and of
-    re-steps to three interior points) against ``kernel.rk_nodes`` (a Verner re-step to
-    every anchor): on the event-free steps of a solve, within a quarter of the integrator's
-    error scale ``atol + rtol·|y|`` (the accepted step's own error estimate is ≤ 1 in it;
-    measured: ≤ 0.11 here, ≤ 0.06 on the UR5 benchmark spline); and of order 9 in the step
-    size (halving h divides the difference by ~2¹⁰, here > 2⁸ in the median over steps
-    whose difference is above round-off)."""
+    """The anchors the solver keeps for its event-free steps — ``kernel.hermite_nodes``, the
+    degree-9 Hermite interpolant of the step's ends and of re-steps to three interior
+    points, as ``step_scan`` calls it — against ``kernel.rk_nodes`` (a Verner re-step to
+    every anchor) for the same step: within a quarter of the integrator's error scale
+    ``atol + rtol·|y|`` (the accepted step's own error estimate is ≤ 1 in it; measured:
+    ≤ 0.11 here, ≤ 0.06 on the UR5 benchmark spline); and of order 9 in the step size
+    (halving h divides the difference by ~2¹⁰, here > 2⁸ in the median over steps whose
+    difference is above round-off)."""
     problem = _pchip_arm()
     steps = []
     original = kernel.KernelPiece.run
@@ -468,11 +470,25 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
     toptrack.solve(problem, verify=False, rtol=rtol)
     assert len(steps) > 30
 
-    def both(step, h):  # type: ignore[no-untyped-def]
+    def args_of(step):  # type: ignore[no-untyped-def]
         p, k = step.piece, step.piece.k
-        args = (k.edges, k.coef, k.ndeg, p.acols, p.order, p.bound, p.origin, p.wlo, p.whi)
+        return (k.edges, k.coef, k.ndeg, p.acols, p.order, p.bound, p.origin, p.wlo, p.whi)
+
+    hermite = 0
+    for step in steps:  # the production anchors (t₁ − t₀ is the step's own size exactly)
+        exact = np.empty((2, 17))
+        y0, y1 = step.y0, step.y1
+        kernel.rk_nodes(*args_of(step), y0[0], y0[1], step.h, y1[0], y1[1], exact)
+        kept = step._node_values()
+        scale = step.piece.atol[:, None] + rtol * np.max(np.abs(exact), axis=1, keepdims=True)
+        assert np.all(np.abs(kept - exact) <= 0.25 * scale)
+        hermite += bool(np.any(kept != exact))
+    assert hermite > 30  # (most of them are Hermite anchors)
+
+    def both(step, h):  # type: ignore[no-untyped-def]
+        args = args_of(step)
         y0 = (float(step.y0[0]), float(step.y0[1]))
-        y1 = p.restep(step.y0, h)
+        y1 = step.piece.restep(step.y0, h)
         buf, kk = np.empty(4), np.empty((16, 2))
         f0 = kernel.accel(*args, *y0, buf)
         exact, herm = np.empty((2, 17)), np.empty((2, 17))
@@ -484,7 +500,6 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
     for step in steps:
         exact, herm = both(step, step.h)
         scale = step.piece.atol[:, None] + rtol * np.max(np.abs(exact), axis=1, keepdims=True)
-        assert np.all(np.abs(herm - exact) <= 0.25 * scale)
         d_full = float(np.max(np.abs(herm - exact) / scale))
         exact2, herm2 = both(step, step.h / 2)
         d_half = float(np.max(np.abs(herm2 - exact2) / scale))
@@ -492,3 +507,42 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
             ratios.append(d_full / max(d_half, 1e-300))
     assert len(ratios) >= 5
     assert np.median(ratios) > 2.0**8
+
+
+def test_a_forward_curve_stops_where_it_meets_a_backward_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The seed paper's case (a): the forward curve from rest at maximum acceleration meets
+    the backward one from rest at the end (at the switch, s ≈ 0.5 of the path).  Compiled
+    (``kernel.run_steps`` flags the step where the other curve comes within reach, which the
+    crossing refinement then locates on exact anchors) and numpy: both end ``met`` at the
+    same state."""
+    from toptrack.limits.approximation import ChebyshevLimits
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.curves import CurveSet, integrate_curve
+    from toptrack.solver.phase_plane import MAX, MIN
+
+    problem = paper_problem("a")
+    path = problem.path.pieces()[0]
+    limits = ChebyshevLimits(ProjectedLimits(problem.system, path, problem.limits))
+    a, b = path.s_start, path.s_end
+    atol = 1e-10 * np.array([b - a, 1.0])
+
+    def curves() -> tuple[Any, Any]:
+        back = integrate_curve(
+            limits, 0.0, [b, 0.0], MIN, -1, a, method="verner98", rtol=1e-10, atol=atol
+        )
+        fwd = integrate_curve(
+            limits, 0.0, [a, 0.0], MAX, 1, b, method="verner98", rtol=1e-10, atol=atol,
+            meet=CurveSet([back]),
+        )  # fmt: skip
+        return back, fwd
+
+    monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
+    back, fast = curves()
+    monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+    _, slow = curves()
+    assert back.end == "path_end"
+    assert fast.end == slow.end == "met"
+    assert a < fast.end_y[0] < b
+    np.testing.assert_allclose(fast.end_y, slow.end_y, rtol=1e-9)

@@ -85,6 +85,9 @@ _MARGIN = 1.0 / 16.0  # extrapolation allowed beyond the path's ends, in stretch
 # interior points of the Hermite continuous extension (Chebyshev–Lobatto points of degree 4)
 _HERMITE_THETA = 0.5 - 0.5 * np.cos(np.pi * np.arange(1, 4) / 4.0)
 _HERMITE_EVALS = _HERMITE_THETA.size * (VERNER98.b.size + 1) + 1  # re-steps, then f at the ends
+# on the Hermite anchors an event function (or a crossing) within this many rtol of its size
+# on the step is decided on the exact re-steps (the anchors differ by ≲ 0.1 of the error scale)
+_SUSPECT = 16.0
 
 _EPS = float(np.finfo(float).eps)
 _NOISE = 64.0 * _EPS
@@ -646,7 +649,7 @@ def step_scan(
 ) -> int:
     """One accepted adaptive step from ``(t, σ, ṡ)`` with ``|h| = h_try`` first, its
     continuous extension's anchors (``node``, ``(2, 17)``: :func:`hermite_nodes`, or the exact
-    re-steps of :func:`rk_nodes` where an event function is at or below zero on those) and its
+    re-steps of :func:`rk_nodes` where an event function comes near zero on those) and its
     earliest event.
 
     ``result`` = (t₁, σ₁, ṡ₁, next |h|, θ of the event or NaN, event index or -1,
@@ -667,7 +670,9 @@ def step_scan(
             result[2] = yv
             result[6] = evals
             return 1
-        hs = direction * h
+        # the step as the times represent it (t + hs − t == hs exactly): the step's
+        # extension and every later use of t₁ − t₀ see the step the state was computed for
+        hs = (t + direction * h) - t
         rk(
             edges,
             coef,
@@ -719,7 +724,7 @@ def step_scan(
     result[7] = 0.0
     suspect = scan_events(
         edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
-        whi, kinds, rows, sides, values, direction, s_limit, node, result,
+        whi, kinds, rows, sides, values, direction, s_limit, node, result, _SUSPECT * rtol,
     )  # fmt: skip
     if suspect:
         rk_nodes(
@@ -730,7 +735,7 @@ def step_scan(
         result[7] = 1.0
         scan_events(
             edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
-            wlo, whi, kinds, rows, sides, values, direction, s_limit, node, result,
+            wlo, whi, kinds, rows, sides, values, direction, s_limit, node, result, 0.0,
         )  # fmt: skip
     result[6] = evals
     return 0
@@ -761,10 +766,13 @@ def scan_events(
     s_limit: float,
     node: FloatArray,
     result: FloatArray,
+    margin: float,
 ) -> bool:
     """The earliest event on a step's continuous extension (anchors ``node``): θ in
     ``result[4]`` (NaN if none) and its index in ``result[5]`` (-1).  Returns whether any
-    event function is at or below zero (or NaN) at any anchor."""
+    event function is within ``margin`` of its largest magnitude on the step above zero,
+    at or below it, or NaN at any anchor (where anchors of the Hermite extension are not to
+    be trusted to decide: :func:`step_scan`)."""
     ne = kinds.size
     npt = cheb.size
     g = np.empty((ne, npt))
@@ -779,7 +787,13 @@ def scan_events(
         )  # fmt: skip
         for e in range(ne):
             g[e, p] = col[e]
-            if not (col[e] > 0.0):
+    for e in range(ne):
+        size = 0.0
+        for p in range(npt):
+            if math.isfinite(g[e, p]):
+                size = max(size, abs(g[e, p]))
+        for p in range(npt):
+            if not (g[e, p] > margin * size):
                 suspect = True
     st = np.empty(2)
     best_theta = inf
@@ -837,10 +851,13 @@ def hermite_nodes(
     values and derivatives at θ = 0, ``_HERMITE_THETA`` and 1: the step's ends, re-steps to
     the three interior points (``kk`` is overwritten), ``f0`` = s̈ at the start.
 
-    Its error is of the step's order (9): on the UR5 and Panda benchmark curves it is below
-    0.1·rtol of the state, against the exact re-steps of :func:`rk_nodes` (which cost 15
+    Its error is of the step's order (9): on the solver's event-free steps it is within
+    ~0.1 of the integrator's error scale ``atol + rtol·|y|`` (``tests/test_kernel.py``) of the
+    exact re-steps of :func:`rk_nodes` (which cost 15
     re-steps instead of 3) — which :func:`step_scan` uses instead wherever an event function
-    is at or below zero at an anchor, so that events are located on those."""
+    comes within ``_SUSPECT·rtol`` of its size on the step of zero at an anchor (and
+    :func:`run_steps` where another curve comes as close), so that events and crossings are
+    decided and located on those."""
     nh = _HERMITE_THETA.size + 2
     z = np.empty(2 * nh)
     val = np.empty((2, nh))
@@ -946,8 +963,9 @@ def run_steps(
     the step size collapses.  Step ``i``'s anchors go to ``nodes[i]`` and its
     :func:`step_scan` result to ``results[i]`` (``results[i, 7]`` = 1 if its anchors are
     the exact re-steps, ``results[i, 8]`` = 1 if the crossing scan is needed — on exact
-    anchors, recomputed here if need be).  Returns the number of steps, and −(that + 1) if
-    the step size collapsed after them (``results[count, :3]`` then holds where)."""
+    anchors, recomputed here if need be; on Hermite anchors another curve within
+    ``_SUSPECT·rtol`` of this one counts).  Returns the number of steps ``n``, and −(n + 1)
+    if the step size collapsed after them (``results[n, :3]`` then holds where)."""
     npt = cheb.size
     for i in range(nodes.shape[0]):
         status = step_scan(
@@ -958,9 +976,10 @@ def run_steps(
         if status != 0:
             return -(i + 1)
         results[i, 8] = 0.0
+        margin = 0.0 if results[i, 7] != 0.0 else _SUSPECT * rtol  # (Hermite anchors)
         if meet == 1 and _meets(
-            origin, nodes[i], m_origins, m_increasing, m_key_off, m_keys, m_step_off,
-            m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+            origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
+            m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
         ):  # fmt: skip
             if results[i, 7] == 0.0:  # the crossing is located on the exact extension
                 rk_nodes(
@@ -972,10 +991,10 @@ def run_steps(
                 scan_events(
                     edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound,
                     origin, wlo, whi, kinds, rows, sides, values, direction, s_limit,
-                    nodes[i], results[i],
+                    nodes[i], results[i], 0.0,
                 )  # fmt: skip
                 if _meets(
-                    origin, nodes[i], m_origins, m_increasing, m_key_off, m_keys,
+                    origin, nodes[i], 0.0, m_origins, m_increasing, m_key_off, m_keys,
                     m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
                 ):  # fmt: skip
                     results[i, 8] = 1.0
@@ -991,6 +1010,7 @@ def run_steps(
 def _meets(
     origin: float,
     node: FloatArray,
+    margin: float,
     m_origins: FloatArray,
     m_increasing: IntArray,
     m_key_off: IntArray,
@@ -1002,7 +1022,8 @@ def _meets(
     m_spans: FloatArray,
     m_slacks: FloatArray,
 ) -> bool:
-    """Whether another curve is at or below a step's anchors ``node`` after its start."""
+    """Whether another curve is within ``margin`` (relative to ``ṡ``) of a step's anchors
+    ``node`` after its start, or below them."""
     npt = cheb.size
     s_anchor = np.empty(npt)
     other = np.empty(npt)
@@ -1012,8 +1033,8 @@ def _meets(
         s_anchor, m_origins, m_increasing, m_key_off, m_keys, m_step_off, m_nodes, m_t0s,
         m_hs, m_spans, m_slacks, other,
     )  # fmt: skip
-    for p in range(1, npt):  # noqa: SIM110 (numba)
-        if not math.isnan(other[p]) and other[p] - node[1, p] <= 0.0:
+    for p in range(1, npt):
+        if not math.isnan(other[p]) and other[p] - node[1, p] <= margin * abs(node[1, p]):
             return True
     return False
 
