@@ -285,3 +285,36 @@ def test_pchip_with_a_cusp_at_every_knot_under_velocity_limits_in_closed_form() 
         a, v = float(np.min(acc / unit)), float(np.min(vel / unit))
         expected = length / v + v / a if length >= v * v / a else 2 * math.sqrt(length / a)
         assert cusps[k].t - cusps[k - 1].t == pytest.approx(expected, rel=1e-9)
+
+
+def test_no_switch_point_candidate_inside_a_cusps_bridge() -> None:
+    """A random 5-DOF arm on a PCHIP path with a cusp at s = 0.5 (every joint turns at that
+    knot), torque, velocity and acceleration limits (a problem of the 630-problem review
+    sweep).  Within 1e-6 of the cusp every row's inertia is round-off and the MVC runs to
+    ~3,000 with round-off kinks (two were found 2e-9 and 5e-9 from it); the cusp's halves
+    and bridge make the profile there, so no kink, tangent or velocity candidate is kept
+    inside (a forward curve from one such kink once chattered for 1,310 pieces).  The
+    solve is optimal and passes the dense checks."""
+    from models import random_arm
+    from toptrack.limits.approximation import ChebyshevLimits
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.switch_points import find_cusps, find_switch_points
+
+    system, lim = random_arm(5, 17)
+    path = SplinePath(
+        np.random.default_rng(17051).uniform(-1.0, 1.0, (5, 5)), interpolation="pchip"
+    )
+    kinds = [
+        ForceLimit(lim["torque"]),
+        VelocityLimit(lim["velocity"]),
+        AccelerationLimit(lim["acceleration"]),
+    ]
+    limits = ChebyshevLimits(ProjectedLimits(system, path, kinds))
+    cusps = find_cusps(limits, path.s_start, path.s_end)
+    assert cusps and abs(cusps[0] - 0.5) < 1e-12
+    found = find_switch_points(limits, path.s_start, path.s_end, cusps=cusps)
+    inside = [p for p in found if any(abs(p.s - x) < 1e-6 for x in cusps)]
+    assert inside and {p.kind for p in inside} <= {"cusp", "singular", "breakpoint"}
+    sol = toptrack.solve(toptrack.Problem(system, path, kinds), simulate=False)
+    assert sol.status == "optimal", sol.message
+    assert max(sol.checks.relative_violations.values()) <= 1e-9

@@ -760,6 +760,16 @@ def find_switch_points(
     # breakpoint (it carries the lower of the MVC's one-sided values, where a candidate found
     # just beside a knot carries one side's); a cusp replaces every other candidate there
     out = [p for p in out if p.kind == "cusp" or not any(p.s == x for x in cusps or [])]
+    # inside a cusp's bridge (within h of it, where the rows' inertia vanishes and the MVC
+    # runs to round-off-sized values) the cusp's halves and bridges make the profile: the
+    # MVC's kinks, tangent and velocity points there are round-off (their curves end at once,
+    # or chatter between rows for a thousand pieces)
+    out = [
+        p
+        for p in out
+        if p.kind in ("cusp", "singular", "breakpoint")
+        or not any(abs(p.s - x) < h for x in cusps or [])
+    ]
     out.sort(key=lambda p: (p.s, p.kind not in ("singular", "cusp"), p.side))
 
     def rank(p: SwitchPoint) -> int:
