@@ -8,7 +8,9 @@ cost ~40–110 µs of interpreter work per right-hand side, for a few flops each
 
 This module does the same arithmetic, in the same order of decisions, compiled by numba
 (``cache=True``: the machine code is kept on disk beside this file, so the one-time compile of
-a few seconds happens once per installation, not per process).  Numba's cache sees changes to
+a few seconds happens once per installation, not per process) — with one difference: away from
+events a step's continuous extension is a Hermite interpolant of three re-steps
+(:func:`hermite_nodes`) instead of fifteen re-steps.  Numba's cache sees changes to
 this file only: the Verner tableau and the Chebyshev–Lobatto anchors are baked into the
 machine code as constants, and Brent's iteration (:mod:`toptrack.integrate.scalar`) is
 compiled into it, so after editing either of those modules remove
@@ -715,7 +717,7 @@ def step_scan(
     result[2] = y1v
     result[3] = min(h * factor, max_step)
     # the continuous extension: Hermite anchors (three re-steps), exact re-steps to every
-    # anchor where an event function is at or below zero on them (see hermite_nodes)
+    # anchor where an event function comes near zero on them (see hermite_nodes)
     hermite_nodes(
         edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
         kk[0, 1], node, buf, kk,
@@ -1767,9 +1769,10 @@ class Kernel:
 
 
 class KernelStep(Step):
-    """An accepted step of :class:`KernelPiece`, with the continuous extension of
-    :class:`toptrack.integrate.rk.VernerStep` (re-steps at the Chebyshev–Lobatto points,
-    interpolated barycentrically); the anchors come from the kernel."""
+    """An accepted step of :class:`KernelPiece`, with a continuous extension anchored at the
+    Chebyshev–Lobatto points as :class:`toptrack.integrate.rk.VernerStep`'s and interpolated
+    barycentrically; the anchors come from the kernel (:func:`hermite_nodes`, or re-steps
+    near events)."""
 
     def __init__(
         self,
