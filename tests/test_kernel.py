@@ -22,7 +22,8 @@ import toptrack
 from models import random_arm
 from toptrack.integrate.rk import IntegrationFailure, VernerStepper
 from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
-from toptrack.limits.base import Coefficients
+from toptrack.limits.approximation import ChebyshevLimits
+from toptrack.limits.base import Coefficients, ProjectedLimits
 from toptrack.paper import paper_problem
 from toptrack.path.explicit import SplinePath
 from toptrack.solver import kernel, rows
@@ -177,13 +178,9 @@ def test_step_size_collapse_at_time_zero_is_reported() -> None:
         stepper.step()
 
 
-def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The switch-point search's MVC sampling (acceleration part, velocity part and the rows
-    that set them) from the compiled kernel and from numpy, on a path with knots."""
-    from toptrack.limits.approximation import ChebyshevLimits
-    from toptrack.limits.base import ProjectedLimits
-    from toptrack.solver.switch_points import boundary_profile
-
+def _knotted_limits() -> tuple[ChebyshevLimits, SplinePath]:
+    """A random 3-DOF arm on a cubic spline with knots, under every kind of limit, as the
+    solver sees it (Chebyshev interpolants)."""
     system, lim = random_arm(3, 2)
     wp = np.array([[0.0, 0.0, 0.0], [0.6, -0.3, 0.2], [0.2, 0.5, 0.9], [0.9, 0.4, 0.3]])
     path = SplinePath(wp)
@@ -198,6 +195,15 @@ def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPat
             ],
         )
     )
+    return limits, path
+
+
+def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The switch-point search's MVC sampling (acceleration part, velocity part and the rows
+    that set them) from the compiled kernel and from numpy, on a path with knots."""
+    from toptrack.solver.switch_points import boundary_profile
+
+    limits, path = _knotted_limits()
     s = np.linspace(path.s_start, path.s_end, 2001)
     fast = boundary_profile(limits, s)
     monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
@@ -318,29 +324,6 @@ def test_jit_mode_is_checked() -> None:
         toptrack.solve(paper_problem("a"), jit="fast")
 
 
-def _knotted_limits() -> tuple[object, SplinePath]:
-    """The 3-DOF arm of the profile test on a cubic spline with knots, under every kind of
-    limit, as the solver sees it (Chebyshev interpolants)."""
-    from toptrack.limits.approximation import ChebyshevLimits
-    from toptrack.limits.base import ProjectedLimits
-
-    system, lim = random_arm(3, 2)
-    wp = np.array([[0.0, 0.0, 0.0], [0.6, -0.3, 0.2], [0.2, 0.5, 0.9], [0.9, 0.4, 0.3]])
-    path = SplinePath(wp)
-    limits = ChebyshevLimits(
-        ProjectedLimits(
-            system,
-            path,
-            [
-                ForceLimit(lim["torque"]),
-                VelocityLimit(lim["velocity"]),
-                AccelerationLimit(lim["acceleration"]),
-            ],
-        )
-    )
-    return limits, path
-
-
 def test_pair_branch_of_the_mvc_is_the_mvc_where_that_pair_binds() -> None:
     """``rows.pair_max_velocity``: the MVC of the binding pair alone equals the MVC (every
     other pair fails later), and a pair's branch is never below the MVC; the compiled
@@ -349,7 +332,7 @@ def test_pair_branch_of_the_mvc_is_the_mvc_where_that_pair_binds() -> None:
 
     limits, path = _knotted_limits()
     s = np.linspace(path.s_start, path.s_end, 801)
-    co = limits.evaluate(s)  # type: ignore[attr-defined]
+    co = limits.evaluate(s)
     mv = rows.max_velocity(co)
     finite = np.isfinite(mv.acceleration)
     assert np.mean(finite) > 0.5
@@ -357,7 +340,7 @@ def test_pair_branch_of_the_mvc_is_the_mvc_where_that_pair_binds() -> None:
     np.testing.assert_allclose(own[finite], mv.acceleration[finite], rtol=1e-13)
     other = rows.pair_max_velocity(co, np.roll(mv.pair, 37, axis=0))  # other points' pairs
     assert np.all(other[finite] >= mv.acceleration[finite] * (1 - 1e-13))
-    k = compiled_kernel(limits)  # type: ignore[arg-type]
+    k = compiled_kernel(limits)
     compiled = [
         kernel.pair_mvc(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, int(j), int(i), float(x))
         for x, (j, i) in zip(s[finite], mv.pair[finite], strict=True)
@@ -377,10 +360,10 @@ def test_compiled_tangent_and_velocity_functions_equal_the_numpy_ones(
     limits, path = _knotted_limits()
     h = 1e-6 * (path.s_end - path.s_start)
     s = np.linspace(path.s_start + 2 * h, path.s_end - 2 * h, 1201)
-    s = s[np.min(np.abs(s[:, None] - limits.breakpoints[None, :]), axis=1) > 2 * h]  # type: ignore[attr-defined]
-    fast_g, fast_v = sp._tangent_function(limits, s, h), sp._velocity_function(limits, s)  # type: ignore[arg-type]
+    s = s[np.min(np.abs(s[:, None] - limits.breakpoints[None, :]), axis=1) > 2 * h]
+    fast_g, fast_v = sp._tangent_function(limits, s, h), sp._velocity_function(limits, s)
     monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
-    slow_g, slow_v = sp._tangent_function(limits, s, h), sp._velocity_function(limits, s)  # type: ignore[arg-type]
+    slow_g, slow_v = sp._tangent_function(limits, s, h), sp._velocity_function(limits, s)
     for fast, slow, tol in ((fast_g, slow_g, 1e-7), (fast_v, slow_v, 1e-12)):
         finite = np.isfinite(slow)
         assert np.array_equal(np.isfinite(fast), finite)
@@ -412,8 +395,6 @@ def test_compiled_switch_point_search_equals_the_numpy_one(
     ``kernel.tangent_values`` / ``velocity_values``) and numpy (31-point passes of
     ``switch_points._bisect``): the same kinds at the same places.  (Random arms, 5 random
     waypoints, cubic spline; chosen to contain the kinds listed.)"""
-    from toptrack.limits.approximation import ChebyshevLimits
-    from toptrack.limits.base import ProjectedLimits
     from toptrack.solver.switch_points import find_switch_points
 
     system, lim = random_arm(n, seed)
@@ -517,8 +498,6 @@ def test_a_forward_curve_stops_where_it_meets_a_backward_one(
     (``kernel.run_steps`` flags the step where the other curve comes within reach, which the
     crossing refinement then locates on exact anchors) and numpy: both end ``met`` at the
     same state."""
-    from toptrack.limits.approximation import ChebyshevLimits
-    from toptrack.limits.base import ProjectedLimits
     from toptrack.solver.curves import CurveSet, integrate_curve
     from toptrack.solver.phase_plane import MAX, MIN
 

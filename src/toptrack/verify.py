@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .integrate.rk import DENSE_NODES, DENSE_WEIGHTS, IntegrationFailure, barycentric, make_stepper
+from .integrate.rk import DENSE_NODES, IntegrationFailure, barycentric, make_stepper
 from .limits.base import Limit
 from .path.base import Path
 from .system.base import System
@@ -271,18 +271,7 @@ class _Controls:
         start, width, segment, table = self._pieces[k]
         if table is None:
             return self.direct(np.array([t]), segment)[:, 0]
-        # (rk.barycentric at one time, without its vectorization: called at every stage)
-        diff = (t - start) / width - DENSE_NODES
-        hit = np.flatnonzero(diff == 0.0)
-        if hit.size:
-            return np.array(table[:, hit[0]])
-        w = DENSE_WEIGHTS / diff
-        den = w.sum()
-        if den == 0.0:  # far outside the piece (a trial state of the starting-step heuristic)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                return np.asarray((table @ w) / den, dtype=float)
-        out: FloatArray = (table @ w) / den
-        return out
+        return barycentric(table, start, width, t)
 
 
 def simulate(

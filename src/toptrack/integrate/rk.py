@@ -81,7 +81,7 @@ def rk_step(
     # a stage may be non-finite (a singular right-hand side): the step is then rejected
     with np.errstate(invalid="ignore", over="ignore"):
         k[0] = fun(t, y)
-        for i, (nz, row) in enumerate(_stage_rows(tableau), start=1):
+        for i, (nz, row) in enumerate(tableau.stage_rows, start=1):
             incr = (row @ flat[nz]).reshape(y.shape)
             k[i] = fun(t + c[i] * hh, y + hh * incr)
         y_new = y + hh * (tableau.b @ flat).reshape(y.shape)
@@ -89,28 +89,22 @@ def rk_step(
     return y_new, err
 
 
-_STAGE_ROWS: dict[int, tuple[Tableau, list[tuple[NDArray[np.int64], FloatArray]]]] = {}
-
-
-def _stage_rows(tableau: Tableau) -> list[tuple[NDArray[np.int64], FloatArray]]:
-    """For each stage after the first: the earlier stages it uses and their coefficients
-    (computed once per tableau object)."""
-    entry = _STAGE_ROWS.get(id(tableau))
-    if entry is None or entry[0] is not tableau:
-        rows = []
-        for i in range(1, tableau.stages):
-            nz = np.nonzero(tableau.a[i, :i])[0]
-            rows.append((nz, np.ascontiguousarray(tableau.a[i, nz])))
-        entry = (tableau, rows)
-        _STAGE_ROWS[id(tableau)] = entry
-    return entry[1]
-
-
 def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatArray:
     """The polynomial through ``values`` (``(d, 17)``) at the Chebyshev–Lobatto points of the
     step ``[t0, t0 + h]``, at times ``t`` (barycentric formula; exact at the anchors)."""
     tt = np.asarray(t, dtype=float)
     scalar = tt.ndim == 0
+    if scalar:  # (one time: the same formula without the vectorization, called per stage)
+        diff1 = (float(tt) - t0) / h - _CHEB
+        hit = np.flatnonzero(diff1 == 0.0)
+        if hit.size:
+            return np.array(values[:, hit[0]], dtype=float)
+        w = _CHEB_W / diff1
+        den = w.sum()
+        if den == 0.0:  # (far outside the step the denominator can vanish)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.asarray((values @ w) / den, dtype=float)
+        return np.asarray((values @ w) / den, dtype=float)
     theta = np.atleast_1d((tt - t0) / h)
     diff = theta[:, None] - _CHEB[None, :]
     exact_hit = diff == 0.0

@@ -12,6 +12,7 @@ weights, the 200 up to order 8 for the embedded ones) and the empirical converge
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +43,16 @@ class Tableau:
     @property
     def b_hat(self) -> NDArray[np.float64]:
         return self.b - self.e
+
+    @cached_property
+    def stage_rows(self) -> list[tuple[NDArray[np.int64], NDArray[np.float64]]]:
+        """For each stage after the first: the earlier stages it uses and their coefficients
+        (the nonzero entries of its row of ``a``)."""
+        rows = []
+        for i in range(1, self.stages):
+            nz = np.nonzero(self.a[i, :i])[0]
+            rows.append((nz, np.ascontiguousarray(self.a[i, nz])))
+        return rows
 
 
 def _verner98() -> Tableau:

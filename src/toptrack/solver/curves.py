@@ -900,7 +900,10 @@ class _KernelStepper(_PieceStepper):
             counter=rhs,
         )
         self.meet = _MeetEvents(ev) if ev.meet is not None else None
-        self.meet_set = ev.meet
+        # the other curves as the compiled steps scan them; without a compiled form every
+        # step is scanned here, one per call
+        self._meet_arrays = ev.meet._packed() if ev.meet is not None else None
+        self._scan_each = ev.meet is not None and self._meet_arrays is None
         self.t, self.y = float(t), np.asarray(y, dtype=float).copy()
         # (NaN where the right-hand side is not finite at the start, as VernerStepper checks)
         h = self.piece.first_step(self.t, self.y)
@@ -913,9 +916,10 @@ class _KernelStepper(_PieceStepper):
         """The next steps, from one compiled call (:meth:`KernelPiece.run`): up to the
         first with an event or a possible crossing of another curve (all of them one by
         one where the other curves have no compiled form)."""
-        packed = self.meet_set._packed() if self.meet_set is not None else None
-        count = 1 if self.meet_set is not None and packed is None else _BATCH
-        steps, collapsed = self.piece.run(self.t, self.y, self.last_step_size, packed, count)
+        count = 1 if self._scan_each else _BATCH
+        steps, collapsed = self.piece.run(
+            self.t, self.y, self.last_step_size, self._meet_arrays, count
+        )
         self._queue.extend(steps)
         if collapsed:
             self._queue.append(None)
@@ -929,8 +933,7 @@ class _KernelStepper(_PieceStepper):
         step, h_next, theta, index, may_meet = item
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
-        meet_set = self.meet_set
-        if self.meet is not None and meet_set is not None and (may_meet or not meet_set._packed()):
+        if self.meet is not None and (may_meet or self._scan_each):
             # (the scan's values at the anchors first: no other curve at or below this one
             # at any anchor after the start is no crossing, as _first_event would find)
             g = self.meet.values(step._node_values())[0]

@@ -1289,6 +1289,69 @@ def invert_steps(
 
 
 @_jit
+def mvc_scratch(
+    m: int, lo: FloatArray, hi: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Scratch rows ``a, b, c, d`` and the bounds ``lo, hi`` as ``(1, m)`` arrays, and the
+    ``(7, m)`` work array, for :func:`columns_mvc`."""
+    lo2 = np.empty((1, m))
+    hi2 = np.empty((1, m))
+    for j in range(m):
+        lo2[0, j] = lo[j]
+        hi2[0, j] = hi[j]
+    return (
+        np.empty((1, m)), np.empty((1, m)), np.empty((1, m)), np.empty((1, m)), lo2, hi2,
+        np.empty((7, m)),
+    )  # fmt: skip
+
+
+@_jit
+def columns_mvc(
+    co: FloatArray,
+    m: int,
+    a: FloatArray,
+    b: FloatArray,
+    c: FloatArray,
+    d: FloatArray,
+    lo2: FloatArray,
+    hi2: FloatArray,
+    work: FloatArray,
+) -> tuple[float, int, int]:
+    """:func:`mvc_point` of the rows in the columns ``co`` (of :func:`every_column`), with
+    the scratch of :func:`mvc_scratch`."""
+    for j in range(m):
+        a[0, j] = co[j]
+        b[0, j] = co[m + j]
+        c[0, j] = co[2 * m + j]
+        d[0, j] = co[3 * m + j]
+    return mvc_point(a, b, c, d, lo2, hi2, 0, work)
+
+
+@_jit
+def velocity_cap(
+    co: FloatArray, m: int, r: int, elo: FloatArray, ehi: FloatArray
+) -> tuple[float, int]:
+    """The largest ``ṡ`` the first-order rows allow in the columns ``co`` and the first row
+    that sets it (``inf`` and 0 if none does), as ``Coefficients.velocity_cap``."""
+    best = inf
+    row = 0
+    for j in range(r):
+        e = co[4 * m + j]
+        if e > 0.0:
+            cap = ehi[j] / e
+        elif e < 0.0:
+            cap = elo[j] / e
+        else:
+            cap = inf
+        if math.isnan(cap):
+            cap = inf
+        if cap < best:
+            best = cap
+            row = j
+    return best, row
+
+
+@_jit
 def profile_points(
     edges: FloatArray,
     coef: FloatArray,
@@ -1308,27 +1371,12 @@ def profile_points(
     """The MVC at each ``s`` from the interpolants: its acceleration part and the pair of rows
     that sets it (:func:`mvc_pairs`), and the velocity-limit curve with its row (as
     ``rows.max_velocity``; -1 where unbounded)."""
-    ncol = coef.shape[2]
-    co = np.empty(ncol)
-    a = np.empty((1, m))
-    b = np.empty((1, m))
-    c = np.empty((1, m))
-    d = np.empty((1, m))
-    lo2 = np.empty((1, m))
-    hi2 = np.empty((1, m))
-    work = np.empty((7, m))
-    for j in range(m):
-        lo2[0, j] = lo[j]
-        hi2[0, j] = hi[j]
+    co = np.empty(coef.shape[2])
+    a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     for p in range(s.size):
         every_column(edges, coef, ndeg, s[p], co)
-        for j in range(m):
-            a[0, j] = co[j]
-            b[0, j] = co[m + j]
-            c[0, j] = co[2 * m + j]
-            d[0, j] = co[3 * m + j]
         if m > 0:
-            best, bj, bk = mvc_point(a, b, c, d, lo2, hi2, 0, work)
+            best, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
             acc[p] = best
             pair[p, 0] = bj
             pair[p, 1] = bk
@@ -1336,21 +1384,7 @@ def profile_points(
             acc[p] = inf
             pair[p, 0] = -1
             pair[p, 1] = -1
-        best = inf
-        row = 0
-        for j in range(r):
-            e = co[4 * m + j]
-            if e > 0.0:
-                cap = ehi[j] / e
-            elif e < 0.0:
-                cap = elo[j] / e
-            else:
-                cap = inf
-            if math.isnan(cap):
-                cap = inf
-            if cap < best:
-                best = cap
-                row = j
+        best, row = velocity_cap(co, m, r, elo, ehi)
         vel[p] = best
         vrow[p] = row if math.isfinite(best) else -1
 
@@ -1486,27 +1520,12 @@ def tangent_values(
     difference (step ``h``) of the branch set by the pair binding at ``s``
     (:func:`pair_mvc`); NaN where the MVC is not finite (as
     ``switch_points._tangent_function``)."""
-    ncol = coef.shape[2]
-    co = np.empty(ncol)
-    a = np.empty((1, m))
-    b = np.empty((1, m))
-    c = np.empty((1, m))
-    d = np.empty((1, m))
-    lo2 = np.empty((1, m))
-    hi2 = np.empty((1, m))
-    work = np.empty((7, m))
+    co = np.empty(coef.shape[2])
+    a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     bounds = np.empty(2)
-    for j in range(m):
-        lo2[0, j] = lo[j]
-        hi2[0, j] = hi[j]
     for p in range(s.size):
         every_column(edges, coef, ndeg, s[p], co)
-        for j in range(m):
-            a[0, j] = co[j]
-            b[0, j] = co[m + j]
-            c[0, j] = co[2 * m + j]
-            d[0, j] = co[3 * m + j]
-        v, bj, bk = mvc_point(a, b, c, d, lo2, hi2, 0, work)
+        v, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
         if bj < 0 or not math.isfinite(v):
             out[p] = nan
             continue
@@ -1541,21 +1560,7 @@ def velocity_values(
             out[p] = nan
             continue
         every_column(edges, coef, ndeg, s[p], co)
-        best = inf
-        row = 0
-        for j in range(r):
-            e = co[4 * m + j]
-            if e > 0.0:
-                cap = ehi[j] / e
-            elif e < 0.0:
-                cap = elo[j] / e
-            else:
-                cap = inf
-            if math.isnan(cap):
-                cap = inf
-            if cap < best:
-                best = cap
-                row = j
+        best, row = velocity_cap(co, m, r, elo, ehi)
         v = best if math.isfinite(best) else 0.0
         need = -co[4 * m + r + row] * v * v / co[4 * m + row]
         admissible_bounds(co, m, lo, hi, v, bounds)

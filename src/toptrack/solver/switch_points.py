@@ -76,11 +76,7 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
     """The MVC (acceleration and velocity parts) at the parameters ``s``."""
     kernel = compiled_kernel(limits)
     ss = np.atleast_1d(np.asarray(s, dtype=float))
-    if (
-        kernel is not None
-        and ss.size
-        and kernel.edges[0] <= ss.min() <= ss.max() <= kernel.edges[-1]
-    ):
+    if kernel is not None and ss.size and _inside(kernel, ss):
         from .kernel import profile_points
 
         count = ss.size
@@ -690,9 +686,15 @@ def find_switch_points(
 
     no_rows = np.zeros(0, dtype=np.int64)
 
-    def locate(mode: int, keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> float:
-        """Where the key ``mode`` of :func:`toptrack.solver.kernel.profile_key` (``keys``
-        on the numpy path) changes between ``a`` and ``b``."""
+    def locate(
+        mode: int,
+        keys: Callable[[FloatArray], NDArray[Any]],
+        a: float,
+        b: float,
+        rows: NDArray[np.int64] = no_rows,
+    ) -> float:
+        """Where the key ``mode`` of :func:`toptrack.solver.kernel.profile_key` (of the rows
+        ``rows`` for mode 0; ``keys`` on the numpy path) changes between ``a`` and ``b``."""
         if kernel is None or not _inside(kernel, np.array([a, b])):
             return _bisect(keys, a, b)
         from .kernel import bisect_key
@@ -700,7 +702,7 @@ def find_switch_points(
         k = kernel
         return float(
             bisect_key(
-                k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, no_rows, mode, a, b
+                k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, rows, mode, a, b
             )
         )
 
@@ -712,12 +714,7 @@ def find_switch_points(
         rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
         if kernel is None or rows.min() < 0 or not _inside(kernel, np.array([a, b])):
             return locate(1, pair_key, a, b)
-        from .kernel import bisect_key
-
-        k = kernel
-        x = float(
-            bisect_key(k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, rows, 0, a, b)
-        )
+        x = locate(0, pair_key, a, b, rows)
         delta = 64 * _EPS * max(abs(x), length)
         ends = np.array([max(x - delta, a), min(x + delta, b)])
         few = _rows_pair_key(kernel, rows, limits.m)(ends)
