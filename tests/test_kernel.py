@@ -148,20 +148,29 @@ def test_compiled_inversion_equals_newton_on_the_continuous_extension() -> None:
 
     stepper = VernerStepper(fun, 0.0, [0.0, 1.0], 1.0, 1e-12, 1e-14, first_step=1.2)
     step = stepper.step()
-    targets = np.linspace(0.0, float(step.y1[0]), 11)
+    end = float(step.y1[0])
+    # beyond the step's ends (by more than the slack): not reached
+    targets = np.concatenate([np.linspace(0.0, end, 11), [-1e-3, end + 1e-3]])
     t_out = np.empty(targets.size)
     v_out = np.empty(targets.size)
-    kernel.invert_steps(
+    i_out = np.empty(targets.size, dtype=np.int64)
+    kernel.curve_locate(
+        np.array([0.0, end]),
+        1,
+        1e-12,
         step._node_values()[None],
         np.array([step.t0]),
         np.array([step.h]),
-        np.zeros(targets.size, dtype=np.int64),
         targets,
         t_out,
         v_out,
+        i_out,
     )
-    np.testing.assert_allclose(t_out, np.arcsin(targets), rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(v_out, np.sqrt(1 - targets**2), rtol=1e-10)
+    inside = targets[:11]
+    np.testing.assert_allclose(t_out[:11], np.arcsin(inside), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(v_out[:11], np.sqrt(1 - inside**2), rtol=1e-10)
+    assert np.array_equal(i_out, [0] * 11 + [-1, -1])
+    assert np.all(np.isnan(t_out[11:])) and np.all(np.isnan(v_out[11:]))
 
 
 def test_step_size_collapse_at_time_zero_is_reported() -> None:
@@ -196,6 +205,46 @@ def _knotted_limits() -> tuple[ChebyshevLimits, SplinePath]:
         )
     )
     return limits, path
+
+
+def test_compiled_coefficient_evaluations_agree() -> None:
+    """The kernel evaluates the interpolants three ways: Clenshaw's recurrence with four
+    columns interleaved (:func:`kernel.columns`, the right-hand side), the basis times the
+    coefficients for every column (:func:`kernel.every_column`, the event scan) and for a few
+    (:func:`kernel.some_columns`, the location of one event).  Reference: numpy's own sum
+    ``cos(j arccos x) @ c`` (``ChebyshevLimits``, independent arithmetic), to round-off of
+    each column's size; and the two basis forms bitwise equal (an event located on one event
+    function must see the value the scan of all of them saw)."""
+    from toptrack.solver.curves import compiled_kernel
+
+    limits, path = _knotted_limits()
+    k = compiled_kernel(limits)
+    ncol = k.coef.shape[2]
+    s = np.concatenate([np.linspace(path.s_start, path.s_end, 301), limits.breakpoints])
+    ref = np.concatenate([getattr(limits.evaluate(s), f) for f in ("a", "b", "c", "d")], axis=1)
+    ref = np.concatenate([ref, limits.evaluate(s).e, limits.evaluate(s).ed], axis=1)
+    assert ref.shape[1] == ncol
+    size = np.max(np.abs(ref), axis=0) + 1e-300
+    every, some, clen = np.empty(ncol), np.empty(ncol), np.empty(ncol)
+    cols = np.arange(ncol, dtype=np.int64)[::-1].copy()  # (any order, any count)
+    for i, x in enumerate(s):
+        kernel.every_column(k.edges, k.coef, k.ndeg, float(x), every)
+        kernel.some_columns(k.edges, k.coef, k.ndeg, float(x), cols, some)
+        kernel.columns(k.edges, k.coef, k.ndeg, float(x), cols, clen)
+        assert np.array_equal(every[cols], some)
+        assert np.all(np.abs(every - ref[i]) <= 1e-13 * size)
+        assert np.all(np.abs(clen - ref[i][cols]) <= 1e-13 * size[cols])
+    for count in (1, 2, 3, 5):  # the interleaved recurrence's ragged last group
+        sub = np.arange(count, dtype=np.int64) * 3
+        out = np.empty(count)
+        kernel.columns(k.edges, k.coef, k.ndeg, 0.37, sub, out)
+        kernel.every_column(k.edges, k.coef, k.ndeg, 0.37, every)
+        np.testing.assert_allclose(out, every[sub], rtol=0, atol=1e-13 * float(np.max(size)))
+    # far off the path every form is NaN
+    kernel.every_column(k.edges, k.coef, k.ndeg, path.s_end + 10.0, every)
+    kernel.some_columns(k.edges, k.coef, k.ndeg, path.s_end + 10.0, cols, some)
+    kernel.columns(k.edges, k.coef, k.ndeg, path.s_end + 10.0, cols, clen)
+    assert np.all(np.isnan(every)) and np.all(np.isnan(some)) and np.all(np.isnan(clen))
 
 
 def test_compiled_mvc_profile_equals_the_numpy_one(monkeypatch: pytest.MonkeyPatch) -> None:

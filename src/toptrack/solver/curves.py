@@ -254,16 +254,31 @@ class Curve:
         it does not reach).  Inverts ``s(t)`` on the step's continuous extension by
         safeguarded Newton iterations (``ds/dt = ṡ``); ``s`` is monotone along a curve."""
         sigma = np.atleast_1d(np.asarray(s, dtype=float)) - self.origin
-        t_out = np.full(sigma.shape, np.nan)
-        v_out = np.full(sigma.shape, np.nan)
-        i_out = np.full(sigma.shape, -1, dtype=np.int64)
         steps, bounds = self._lookup()
         if not steps:
-            return t_out, v_out, i_out
+            return (
+                np.full(sigma.shape, np.nan),
+                np.full(sigma.shape, np.nan),
+                np.full(sigma.shape, -1, dtype=np.int64),
+            )
         increasing = bounds[-1] >= bounds[0]
         keys = bounds if increasing else bounds[::-1]
         # the curve's ends are located events: accept queries within round-off of them
         slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+        packed = self._packed()
+        if packed is not None:  # (all of it compiled)
+            from .kernel import curve_locate
+
+            flat = np.ascontiguousarray(sigma.ravel())
+            t_c, v_c = np.empty(flat.size), np.empty(flat.size)
+            i_c = np.empty(flat.size, dtype=np.int64)
+            compiled: Any = curve_locate
+            keys_c = np.ascontiguousarray(keys)
+            compiled(keys_c, int(increasing), slack, *packed, flat, t_c, v_c, i_c)
+            return t_c.reshape(sigma.shape), v_c.reshape(sigma.shape), i_c.reshape(sigma.shape)
+        t_out = np.full(sigma.shape, np.nan)
+        v_out = np.full(sigma.shape, np.nan)
+        i_out = np.full(sigma.shape, -1, dtype=np.int64)
         sigma = np.where((sigma < keys[0]) & (sigma >= keys[0] - slack), keys[0], sigma)
         sigma = np.where((sigma > keys[-1]) & (sigma <= keys[-1] + slack), keys[-1], sigma)
         idx = np.searchsorted(keys, sigma, side="right") - 1
@@ -271,16 +286,6 @@ class Curve:
         idx = np.clip(idx, 0, len(steps) - 1)
         if not increasing:
             idx = len(steps) - 1 - idx
-        packed = self._packed()
-        if packed is not None:
-            from .kernel import invert_steps
-
-            sel = np.nonzero(inside)[0]
-            t_sel = np.empty(sel.size)
-            v_sel = np.empty(sel.size)
-            invert_steps(*packed, idx[sel], sigma[sel], t_sel, v_sel)
-            t_out[sel], v_out[sel], i_out[sel] = t_sel, v_sel, idx[sel]
-            return t_out, v_out, i_out
         for i in np.unique(idx[inside]):
             mask = inside & (idx == i)
             t_out[mask], v_out[mask] = _invert(steps[int(i)], sigma[mask])
@@ -289,7 +294,7 @@ class Curve:
 
     def _packed(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
         """Every step's continuous-extension anchors, starts and sizes as arrays for the
-        compiled inversion (:func:`toptrack.solver.kernel.invert_steps`), or ``None`` (a step
+        compiled inversion (:func:`toptrack.solver.kernel.curve_locate`), or ``None`` (a step
         without anchors, or no compiled kernels)."""
         if self._pack is None:
             steps = self._lookup()[0]

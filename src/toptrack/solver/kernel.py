@@ -58,10 +58,10 @@ __all__ = [
     "KernelPiece",
     "KernelStep",
     "bisect_key",
+    "curve_locate",
     "envelope_velocity",
     "first_failure",
     "invert_one",
-    "invert_steps",
     "mvc_pairs",
     "mvc_point",
     "pair_mvc",
@@ -148,51 +148,113 @@ def columns(
     cols: IntArray,
     out: FloatArray,
 ) -> None:
-    """Clenshaw's recurrence for the columns ``cols`` at ``s`` (NaN far off the path)."""
+    """Clenshaw's recurrence for the columns ``cols`` at ``s`` (NaN far off the path): four
+    columns' recurrences interleaved at a time (independent chains, ~2.5× faster than one
+    after the other; each column's arithmetic is the same)."""
     k = stretch(edges, s)
     lo, hi = edges[k], edges[k + 1]
     x = (2.0 * s - (lo + hi)) / (hi - lo)
+    nc = cols.size
     if not (abs(x) <= 1.0 + 2.0 * margin):
-        for i in range(cols.size):
+        for i in range(nc):
             out[i] = nan
         return
     n = ndeg[k]
     x2 = 2.0 * x
-    for i in range(cols.size):
-        col = cols[i]
-        b1 = 0.0
-        b2 = 0.0
+    for i0 in range(0, nc, 4):
+        c0 = cols[i0]
+        c1 = cols[min(i0 + 1, nc - 1)]
+        c2 = cols[min(i0 + 2, nc - 1)]
+        c3 = cols[min(i0 + 3, nc - 1)]
+        a1 = a2 = b1 = b2 = d1 = d2 = e1 = e2 = 0.0
         for j in range(n - 1, 0, -1):
-            tmp = x2 * b1 - b2 + coef[k, j, col]
+            ta = x2 * a1 - a2 + coef[k, j, c0]
+            a2 = a1
+            a1 = ta
+            tb = x2 * b1 - b2 + coef[k, j, c1]
             b2 = b1
-            b1 = tmp
-        out[i] = x * b1 - b2 + coef[k, 0, col]
+            b1 = tb
+            tc = x2 * d1 - d2 + coef[k, j, c2]
+            d2 = d1
+            d1 = tc
+            td = x2 * e1 - e2 + coef[k, j, c3]
+            e2 = e1
+            e1 = td
+        out[i0] = x * a1 - a2 + coef[k, 0, c0]
+        if i0 + 1 < nc:
+            out[i0 + 1] = x * b1 - b2 + coef[k, 0, c1]
+        if i0 + 2 < nc:
+            out[i0 + 2] = x * d1 - d2 + coef[k, 0, c2]
+        if i0 + 3 < nc:
+            out[i0 + 3] = x * e1 - e2 + coef[k, 0, c3]
+
+
+@_jit
+def basis(edges: FloatArray, ndeg: IntArray, s: float, t: FloatArray) -> int:
+    """The Chebyshev basis ``T_j(x)`` at ``s`` in ``t[:n]`` (three-term recurrence; ``x`` the
+    position of ``s`` on its stretch): returns the stretch ``k``, and −1 (``t`` untouched)
+    far off the path, where the interpolants are NaN."""
+    k = stretch(edges, s)
+    lo, hi = edges[k], edges[k + 1]
+    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    if not (abs(x) <= 1.0 + 2.0 * margin):
+        return -1
+    n = ndeg[k]
+    t[0] = 1.0
+    if n > 1:
+        t[1] = x
+    x2 = 2.0 * x
+    for j in range(2, n):
+        t[j] = x2 * t[j - 1] - t[j - 2]
+    return k
 
 
 @_jit
 def every_column(
     edges: FloatArray, coef: FloatArray, ndeg: IntArray, s: float, out: FloatArray
 ) -> None:
-    """:func:`columns` for every column: the recurrence over contiguous rows of ``coef``."""
-    k = stretch(edges, s)
-    lo, hi = edges[k], edges[k + 1]
-    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    """Every column at ``s`` (NaN far off the path): the basis (:func:`basis`), then the sum
+    ``Σ_j T_j c_j`` over contiguous rows of ``coef`` — vectorized over the columns, ~3× faster
+    than Clenshaw's recurrence per column.  Each column's value is bitwise that of
+    :func:`some_columns` (the same products, summed in the same order)."""
+    t = np.empty(coef.shape[1])
+    k = basis(edges, ndeg, s, t)
     ncol = coef.shape[2]
-    if not (abs(x) <= 1.0 + 2.0 * margin):
+    if k < 0:
         for i in range(ncol):
             out[i] = nan
         return
-    n = ndeg[k]
-    x2 = 2.0 * x
-    c1 = np.zeros(ncol)
-    c2 = np.zeros(ncol)
-    for j in range(n - 1, 0, -1):
-        for i in range(ncol):
-            tmp = x2 * c1[i] - c2[i] + coef[k, j, i]
-            c2[i] = c1[i]
-            c1[i] = tmp
     for i in range(ncol):
-        out[i] = x * c1[i] - c2[i] + coef[k, 0, i]
+        out[i] = 0.0
+    for j in range(ndeg[k]):
+        tj = t[j]
+        for i in range(ncol):
+            out[i] += tj * coef[k, j, i]
+
+
+@_jit
+def some_columns(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    s: float,
+    cols: IntArray,
+    out: FloatArray,
+) -> None:
+    """:func:`every_column` for the columns ``cols`` only, bitwise the same values (an event
+    located on one event function must see the values the scan of all of them saw)."""
+    t = np.empty(coef.shape[1])
+    k = basis(edges, ndeg, s, t)
+    if k < 0:
+        for i in range(cols.size):
+            out[i] = nan
+        return
+    for i in range(cols.size):
+        col = cols[i]
+        acc = 0.0
+        for j in range(ndeg[k]):
+            acc += t[j] * coef[k, j, col]
+        out[i] = acc
 
 
 @_jit
@@ -423,7 +485,7 @@ def event_values(
         else:
             need[4], need[5], need[6], need[7] = 4 * m + k, 4 * m + r + k, 4 * m + k, 4 * m + k
         vals = np.empty(8)
-        columns(edges, coef, ndeg, clip(s, wlo, whi), need, vals)
+        some_columns(edges, coef, ndeg, clip(s, wlo, whi), need, vals)
         for i in range(8):
             co[need[i]] = vals[i]
     else:  # stall, path end, breakpoint: no coefficients
@@ -1269,23 +1331,66 @@ def invert_one(node: FloatArray, t0: float, h: float, target: float, out: FloatA
 
 
 @_jit
-def invert_steps(
+def step_of(keys: FloatArray, k0: int, k1: int, increasing: int, slack: float, sigma: float) -> int:
+    """The step of a curve that ``σ`` falls in (−1 where the curve does not reach it), as
+    ``Curve.locate``: the curve's step boundaries ``keys[k0:k1 + 1]`` (σ, ascending;
+    ``increasing`` = 0 where the curve runs toward smaller σ), accepting ``σ`` within
+    ``slack`` beyond its ends (located events).  The clamped ``σ`` is the caller's to use
+    (:func:`clamped`)."""
+    sig = clamped(keys, k0, k1, slack, sigma)
+    if not (keys[k0] <= sig <= keys[k1]):
+        return -1
+    n = k1 - k0  # steps
+    lo_i, hi_i = k0, k1 + 1  # largest i with keys[i] <= sigma (side="right" − 1)
+    while hi_i - lo_i > 1:
+        mid = (lo_i + hi_i) // 2
+        if keys[mid] <= sig:
+            lo_i = mid
+        else:
+            hi_i = mid
+    idx = min(max(lo_i - k0, 0), n - 1)
+    return idx if increasing != 0 else n - 1 - idx
+
+
+@_jit
+def clamped(keys: FloatArray, k0: int, k1: int, slack: float, sigma: float) -> float:
+    """``σ`` moved onto the curve's end where it lies within ``slack`` beyond it."""
+    if sigma < keys[k0] and sigma >= keys[k0] - slack:
+        return float(keys[k0])
+    if sigma > keys[k1] and sigma <= keys[k1] + slack:
+        return float(keys[k1])
+    return sigma
+
+
+@_jit
+def curve_locate(
+    keys: FloatArray,
+    increasing: int,
+    slack: float,
     nodes: FloatArray,
     t0s: FloatArray,
     hs: FloatArray,
-    index: IntArray,
-    targets: FloatArray,
+    sigma: FloatArray,
     t_out: FloatArray,
     v_out: FloatArray,
+    i_out: IntArray,
 ) -> None:
-    """:func:`invert_one` for targets each in its own step ``index[i]`` of a curve (anchors
-    ``nodes[k]``, start ``t0s[k]``, size ``hs[k]``)."""
+    """``Curve.locate`` compiled: times, velocities and step indices where one curve passes
+    each ``σ`` (NaN, NaN, −1 where it does not reach), by :func:`step_of` and
+    :func:`invert_one` on the steps' anchors ``nodes``, starts ``t0s`` and sizes ``hs``."""
     res = np.empty(2)
-    for i in range(targets.size):
-        k = index[i]
-        invert_one(nodes[k], t0s[k], hs[k], targets[i], res)
+    k1 = keys.size - 1
+    for i in range(sigma.size):
+        k = step_of(keys, 0, k1, increasing, slack, sigma[i])
+        if k < 0:
+            t_out[i] = nan
+            v_out[i] = nan
+            i_out[i] = -1
+            continue
+        invert_one(nodes[k], t0s[k], hs[k], clamped(keys, 0, k1, slack, sigma[i]), res)
         t_out[i] = res[0]
         v_out[i] = res[1]
+        i_out[i] = k
 
 
 @_jit
@@ -1678,25 +1783,11 @@ def envelope_velocity(
             k0 = key_off[c]
             k1 = key_off[c + 1] - 1
             sigma = s[p] - origins[c]
-            if sigma < keys[k0] and sigma >= keys[k0] - slacks[c]:
-                sigma = keys[k0]
-            if sigma > keys[k1] and sigma <= keys[k1] + slacks[c]:
-                sigma = keys[k1]
-            if not (keys[k0] <= sigma <= keys[k1]):
+            idx = step_of(keys, k0, k1, increasing[c], slacks[c], sigma)
+            if idx < 0:
                 continue
-            n = k1 - k0  # steps
-            lo_i, hi_i = k0, k1 + 1  # largest i with keys[i] <= sigma (side="right" − 1)
-            while hi_i - lo_i > 1:
-                mid = (lo_i + hi_i) // 2
-                if keys[mid] <= sigma:
-                    lo_i = mid
-                else:
-                    hi_i = mid
-            idx = min(max(lo_i - k0, 0), n - 1)
-            if increasing[c] == 0:
-                idx = n - 1 - idx
             k = step_off[c] + idx
-            invert_one(nodes[k], t0s[k], hs[k], sigma, res)
+            invert_one(nodes[k], t0s[k], hs[k], clamped(keys, k0, k1, slacks[c], sigma), res)
             v = res[1]
             if math.isnan(best) or (not math.isnan(v) and v < best):
                 best = v
