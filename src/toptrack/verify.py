@@ -16,6 +16,7 @@ Two checks that do not trust the solver's own grid:
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,7 +24,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .integrate.rk import DENSE_NODES, IntegrationFailure, barycentric, make_stepper
+from .integrate.rk import (
+    DENSE_NODES,
+    DENSE_WEIGHTS,
+    IntegrationFailure,
+    barycentric,
+    make_stepper,
+)
 from .limits.base import Limit
 from .path.base import Path
 from .system.base import System
@@ -222,15 +229,15 @@ class _Controls:
         self._trajectory = trajectory
         self._voltage = voltage
         nodes_at, mid = DENSE_NODES, 0.5 * (DENSE_NODES[:-1] + DENSE_NODES[1:])
+        local = np.concatenate([nodes_at, mid])  # (the values of an interval: nodes, checks)
         pieces: list[tuple[float, float, int, FloatArray | None]] = []
         for k in segments:
             seg = trajectory.time_law.segments[k]
             scale: FloatArray | None = None
-            todo = [(seg.t_start, seg.t_end, 0, math.inf)]
+            todo = [(seg.t_start, seg.t_end, 0, math.inf, self.direct(
+                seg.t_start + local * (seg.t_end - seg.t_start), k))]  # fmt: skip
             while todo:
-                a, b, depth, parent = todo.pop()
-                t = np.concatenate([a + nodes_at * (b - a), a + mid * (b - a)])
-                values = self.direct(t, k)
+                a, b, depth, parent, values = todo.pop()
                 nodes, check = values[:, : nodes_at.size], values[:, nodes_at.size :]
                 if scale is None:  # the largest control, and velocity, on the segment
                     size = np.maximum(np.max(np.abs(values), axis=1), 1e-300)
@@ -241,11 +248,21 @@ class _Controls:
                 noise = depth > 0 and err > parent / 8 and err <= _CONTROL_NOISE * tol
                 if err <= tol or noise or depth >= _CONTROL_DEPTH:
                     pieces.append((a, b - a, k, nodes if err <= tol or noise else None))
-                else:
+                else:  # both halves' values in one evaluation of the trajectory
                     c = 0.5 * (a + b)
-                    todo += [(c, b, depth + 1, err), (a, c, depth + 1, err)]
+                    both = self.direct(
+                        np.concatenate([c + local * (b - c), a + local * (c - a)]), k
+                    )
+                    right, left = both[:, : local.size], both[:, local.size :]
+                    todo += [(c, b, depth + 1, err, right), (a, c, depth + 1, err, left)]
         self._pieces = sorted(pieces, key=lambda p: p[0])
-        self._starts = np.array([p[0] for p in self._pieces])
+        self._starts = [p[0] for p in self._pieces]  # (bisect: one time per call)
+        # each table with a row of ones below: numerator and denominator of the barycentric
+        # formula in one product
+        self._ext = [
+            None if p[3] is None else np.vstack([p[3], np.ones(p[3].shape[1])])
+            for p in self._pieces
+        ]
 
     @property
     def pieces(self) -> int:
@@ -267,10 +284,17 @@ class _Controls:
 
     def __call__(self, t: float) -> FloatArray:
         """Controls and planned ``q̇`` at time ``t`` (``(2n,)``)."""
-        k = max(int(np.searchsorted(self._starts, t, side="right")) - 1, 0)
+        k = max(bisect.bisect_right(self._starts, t) - 1, 0)
         start, width, segment, table = self._pieces[k]
         if table is None:
             return self.direct(np.array([t]), segment)[:, 0]
+        diff = (t - start) / width - DENSE_NODES
+        if diff.all():  # (not on an anchor)
+            ext = self._ext[k]
+            assert ext is not None
+            r = ext @ (DENSE_WEIGHTS / diff)
+            if r[-1] != 0.0:  # (far outside the interval the denominator can vanish)
+                return np.asarray(r[:-1] / r[-1], dtype=float)
         return barycentric(table, start, width, t)
 
 
@@ -338,9 +362,12 @@ def simulate(
         def rhs(
             tau: Any, y: FloatArray, controls: _Controls = controls, origin: float = origin
         ) -> FloatArray:
-            times = np.broadcast_to(np.asarray(tau, dtype=float), (y.shape[1],))
             out = np.empty_like(y)
             out[:n] = y[n:]
+            if y.shape[1] == 1 and np.ndim(tau) == 0:  # (one state: each stage of a step)
+                out[n:, 0] = acceleration(y[:, 0], controls(origin + float(tau)))
+                return out
+            times = np.broadcast_to(np.asarray(tau, dtype=float), (y.shape[1],))
             for i in range(y.shape[1]):
                 out[n:, i] = acceleration(y[:, i], controls(origin + float(times[i])))
             return out

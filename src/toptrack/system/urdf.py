@@ -264,8 +264,9 @@ class UrdfSystem(System):
         pin, model, data = self._pin, self.model, self.data
         aba = pin.aba
         if self._simple and np.ndim(q) == 1:  # one state (the simulation's right-hand side)
+            f64 = np.float64
             return np.array(
-                aba(model, data, *(np.asarray(x, dtype=float) for x in (q, v, force))),
+                aba(model, data, np.asarray(q, f64), np.asarray(v, f64), np.asarray(force, f64)),
                 dtype=float,
             )
         if self._simple:
