@@ -32,6 +32,45 @@ def test_dense_check_sees_between_the_samples(paper_solutions) -> None:  # type:
     assert viol["force"] == pytest.approx(peak * 1e-4, rel=0.02)
 
 
+def test_dense_check_computes_the_inverse_dynamics_of_its_samples_once(
+    paper_solutions, monkeypatch: pytest.MonkeyPatch
+) -> None:  # type: ignore[no-untyped-def]
+    """The force limits of the dense check reuse the inverse dynamics the trajectory computed
+    for the same samples: one RNEA pass over them for any number of force-type limits, and
+    bitwise the values of a separate pass (the check computed independently: each limit's
+    own ``quantity``)."""
+    sol = paper_solutions["a"]
+    p = sol.problem
+    limits = [ForceLimit([3.0, 2.0]), ForceLimit([2.9, 2.5])]
+    system = p.system
+    calls: list[int] = []
+    original = type(system).inverse_dynamics
+
+    def counted(self, q, v, a):  # type: ignore[no-untyped-def]
+        calls.append(len(q))
+        return original(self, q, v, a)
+
+    monkeypatch.setattr(type(system), "inverse_dynamics", counted)
+    shared = dense_check(system, p.path, limits, sol.trajectory)
+    count = shared[3]
+    assert calls.count(count) == 1  # (the trajectory's pass; none by the two limits)
+
+    class Recompute:  # the limits' own passes, as before the reuse
+        def __init__(self, system, motion, rnea):  # type: ignore[no-untyped-def]
+            self.system = system
+
+        def __getattr__(self, name):  # type: ignore[no-untyped-def]
+            return getattr(self.system, name)
+
+    from toptrack import verify
+
+    monkeypatch.setattr(verify, "_KnownDynamics", Recompute)
+    calls.clear()
+    separate = dense_check(system, p.path, limits, sol.trajectory)
+    assert calls.count(count) == 3
+    assert shared[0] == separate[0] and shared[1] == separate[1] and shared[4] == separate[4]
+
+
 def test_simulation_detects_a_model_mismatch(arm, paper_solutions) -> None:  # type: ignore[no-untyped-def]
     sol = paper_solutions["a"]
     heavier = TensorSystem(

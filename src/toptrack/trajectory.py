@@ -97,6 +97,13 @@ class Trajectory:
         held by the static forces ``Q = ∂Π/∂q``.  With ``segment`` (an index into
         ``time_law.segments``) all times are evaluated on that segment: at its ends, the
         one-sided values of the forces, which jump at a switch."""
+        return self.evaluate_with_dynamics(t, segment)[0]
+
+    def evaluate_with_dynamics(
+        self, t: ArrayLike, segment: int | None = None
+    ) -> tuple[Samples, FloatArray]:
+        """:meth:`evaluate`, and the inverse dynamics ``RNEA(q, q̇, q̈)`` of the samples
+        without friction (``(N, n)``, N·m), computed once for the forces."""
         tt = np.atleast_1d(np.asarray(t, dtype=float))
         s, sd, sdd = self.time_law.evaluate(tt, segment)
         after = tt > self.duration
@@ -105,7 +112,8 @@ class Trajectory:
         q, dq, ddq = self._path_at(tt, s, segment)
         qd = dq * sd[:, None]
         qdd = dq * sdd[:, None] + ddq * (sd * sd)[:, None]
-        force = self.system.inverse_dynamics(q, qd, qdd)
+        rnea = self.system.inverse_dynamics(q, qd, qdd)
+        force = rnea
         if self.friction is not None:  # Coulomb friction opposes the direction of motion q′
             force = force + self.friction(qd, dq)
         drive: dict[str, FloatArray] = {}
@@ -115,7 +123,7 @@ class Trajectory:
                 "current": self.drives.current(force, qd, qdd, sign_of=dq),
                 "back_emf": self.drives.back_emf(qd),
             }
-        return Samples(
+        samples = Samples(
             tt,
             q,
             qd,
@@ -128,6 +136,7 @@ class Trajectory:
             tuple(self.system.coordinates),
             **drive,
         )
+        return samples, rnea
 
     def tangent(self, t: ArrayLike) -> FloatArray:
         """The path tangent ``q′`` at times ``t`` (``(N, n)``; the direction the motion moves

@@ -19,7 +19,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -155,8 +155,10 @@ def dense_check(
 ]:
     """Largest limit violations and path residual on a dense resampling of the trajectory."""
     t = dense_times(trajectory, points_per_step)
-    motion = trajectory.evaluate(t)
+    motion, rnea = trajectory.evaluate_with_dynamics(t)
     direction = trajectory.tangent(t)  # q′: the direction of motion, also at rest points
+    # the limits' own inverse dynamics of these samples is the one just computed
+    system = cast(System, _KnownDynamics(system, motion, rnea))
     violations: dict[str, float] = {}
     relative: dict[str, float] = {}
     worst: dict[str, dict[str, Any]] = {}
@@ -184,6 +186,23 @@ def dense_check(
     residual = path.residual(motion.q)
     max_residual = float(np.max(np.abs(residual))) if residual.size else 0.0
     return violations, relative, max_residual, len(t), worst, cartesian_deviation(path, motion.q)
+
+
+class _KnownDynamics:
+    """``system``, whose inverse dynamics of the very arrays ``motion.q, .qd, .qdd`` is the
+    already computed ``rnea`` (a copy of it); of anything else, the system's own."""
+
+    def __init__(self, system: System, motion: Any, rnea: FloatArray):
+        self._system, self._motion, self._rnea = system, motion, rnea
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._system, name)
+
+    def inverse_dynamics(self, q: Any, v: Any, a: Any) -> FloatArray:
+        m = self._motion
+        if q is m.q and v is m.qd and a is m.qdd:
+            return self._rnea.copy()
+        return self._system.inverse_dynamics(q, v, a)
 
 
 def cartesian_deviation(path: Path, q: FloatArray) -> dict[str, float] | None:
