@@ -138,3 +138,24 @@ def test_simulation_controls_are_one_sided_at_the_switch(paper_solutions) -> Non
     t = np.linspace(segs[k].t_start, segs[k].t_end, 7)[1:-1]
     direct = traj.evaluate(t, k).force[:, 0]
     assert np.max(np.abs([before(x)[0] for x in t] - direct)) < 1e-11
+
+
+def test_simulation_controls_of_all_segments_at_once_equal_one_at_a_time(paper_solutions) -> None:  # type: ignore[no-untyped-def]
+    """The simulation builds the control interpolants of every segment from a few batched
+    evaluations of the trajectory (each time on its own segment): the same sub-intervals,
+    and the same values to round-off, as built segment by segment."""
+    from toptrack.verify import _control_pieces
+
+    traj = paper_solutions["b"].trajectory
+    segments = [k for k, sg in enumerate(traj.time_law.segments) if sg.t_end > sg.t_start]
+    assert len(segments) > 3
+    together = sorted(_control_pieces(traj, segments, False, 1e-12), key=lambda p: (p[2], p[0]))
+    alone = sorted(
+        (p for k in segments for p in _control_pieces(traj, [k], False, 1e-12)),
+        key=lambda p: (p[2], p[0]),
+    )
+    assert [p[:3] for p in together] == [p[:3] for p in alone]
+    for a, b in zip(together, alone, strict=True):
+        assert (a[3] is None) == (b[3] is None)
+        if a[3] is not None and b[3] is not None:
+            np.testing.assert_allclose(a[3], b[3], rtol=1e-14, atol=1e-14)

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
 from .path.base import Path
-from .solver.time_law import TimeLaw
+from .solver.time_law import Segments, TimeLaw
 from .system.base import System
 from .system.drive import DriveModel
 
@@ -92,15 +92,15 @@ class Trajectory:
     def duration(self) -> float:
         return self.time_law.duration
 
-    def evaluate(self, t: ArrayLike, segment: int | None = None) -> Samples:
+    def evaluate(self, t: ArrayLike, segment: Segments = None) -> Samples:
         """The motion at times ``t`` (s).  After the end the system rests at the end point,
         held by the static forces ``Q = ∂Π/∂q``.  With ``segment`` (an index into
-        ``time_law.segments``) all times are evaluated on that segment: at its ends, the
-        one-sided values of the forces, which jump at a switch."""
+        ``time_law.segments``, or an array of one per time) all times are evaluated on that
+        segment: at its ends, the one-sided values of the forces, which jump at a switch."""
         return self.evaluate_with_dynamics(t, segment)[0]
 
     def evaluate_with_dynamics(
-        self, t: ArrayLike, segment: int | None = None
+        self, t: ArrayLike, segment: Segments = None
     ) -> tuple[Samples, FloatArray]:
         """:meth:`evaluate`, and the inverse dynamics ``RNEA(q, q̇, q̈)`` of the samples
         without friction (``(N, n)``, N·m), computed once for the forces."""
@@ -145,7 +145,7 @@ class Trajectory:
         return self._path_at(tt, self.time_law.evaluate(tt)[0])[1]
 
     def _path_at(
-        self, t: FloatArray, s: FloatArray, segment: int | None = None
+        self, t: FloatArray, s: FloatArray, segment: Segments = None
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``q, q′, q″`` at ``s(t)``; on a path with stops, from the piece the motion is on
         at ``t`` (at a corner ``q′`` jumps, and ``s`` alone does not say which side)."""

@@ -224,6 +224,58 @@ the largest control of its kind), that an interpolant is accepted at when halvin
 reduces its error (round-off of the inverse dynamics on a very short step reaches ~1e-10)."""
 
 
+_Piece = tuple[float, float, int, FloatArray | None]
+"""A sub-interval of a segment for the controls: start, width, segment, and the values at
+its 17 anchors (``None``: evaluated directly)."""
+
+
+def _direct(
+    trajectory: Trajectory, t: FloatArray, segment: int | NDArray[np.int64], voltage: bool
+) -> FloatArray:
+    """Controls and planned ``q̇`` at times ``t`` from the trajectory (``(2n, N)``), on
+    ``segment`` (or one per time)."""
+    motion = trajectory.evaluate(t, segment)
+    u = motion.voltage if voltage else motion.force
+    assert u is not None
+    return np.concatenate([u.T, motion.qd.T])
+
+
+def _control_pieces(
+    trajectory: Trajectory, segments: list[int], voltage: bool, tol: float
+) -> list[_Piece]:
+    """The sub-intervals of :class:`_Controls` for ``segments``: each level of halvings of
+    all of them from one evaluation of the trajectory."""
+    nodes_at, mid = DENSE_NODES, 0.5 * (DENSE_NODES[:-1] + DENSE_NODES[1:])
+    local = np.concatenate([nodes_at, mid])  # (the values of an interval: nodes, checks)
+    pieces: list[_Piece] = []
+    scale: dict[int, FloatArray] = {}
+    segs = trajectory.time_law.segments
+    # (start, end, segment, halvings, error before the last halving)
+    level = [(segs[k].t_start, segs[k].t_end, k, 0, math.inf) for k in segments]
+    while level:
+        t = np.concatenate([a + local * (b - a) for a, b, *_ in level])
+        which = np.repeat(np.array([k for _, _, k, *_ in level], dtype=np.int64), local.size)
+        values = _direct(trajectory, t, which, voltage)
+        deeper = []
+        for i, (a, b, k, depth, parent) in enumerate(level):
+            these = values[:, i * local.size : (i + 1) * local.size]
+            nodes, check = these[:, : nodes_at.size], these[:, nodes_at.size :]
+            if depth == 0:  # the largest control, and velocity, on the segment
+                size = np.maximum(np.max(np.abs(these), axis=1), 1e-300)
+                n = size.size // 2
+                scale[k] = np.repeat([np.max(size[:n]), np.max(size[n:])], n)
+            miss = np.abs(barycentric(nodes, a, b - a, a + mid * (b - a)) - check)
+            err = float(np.max(miss / scale[k][:, None]))
+            noise = depth > 0 and err > parent / 8 and err <= _CONTROL_NOISE * tol
+            if err <= tol or noise or depth >= _CONTROL_DEPTH:
+                pieces.append((a, b - a, k, nodes if err <= tol or noise else None))
+            else:
+                c = 0.5 * (a + b)
+                deeper += [(a, c, k, depth + 1, err), (c, b, k, depth + 1, err)]
+        level = deeper
+    return pieces
+
+
 class _Controls:
     """The planned controls on consecutive segments of the time law — the actuator forces
     ``Q(t)`` (or with drives the voltages ``U(t)``) and the planned ``q̇(t)`` (for the sign of
@@ -244,36 +296,18 @@ class _Controls:
     segment is evaluated on its own side of its ends (the forces jump at a switch).
     """
 
-    def __init__(self, trajectory: Trajectory, segments: list[int], voltage: bool, tol: float):
+    def __init__(
+        self,
+        trajectory: Trajectory,
+        segments: list[int],
+        voltage: bool,
+        tol: float,
+        pieces: list[_Piece] | None = None,
+    ):
         self._trajectory = trajectory
         self._voltage = voltage
-        nodes_at, mid = DENSE_NODES, 0.5 * (DENSE_NODES[:-1] + DENSE_NODES[1:])
-        local = np.concatenate([nodes_at, mid])  # (the values of an interval: nodes, checks)
-        pieces: list[tuple[float, float, int, FloatArray | None]] = []
-        for k in segments:
-            seg = trajectory.time_law.segments[k]
-            scale: FloatArray | None = None
-            todo = [(seg.t_start, seg.t_end, 0, math.inf, self.direct(
-                seg.t_start + local * (seg.t_end - seg.t_start), k))]  # fmt: skip
-            while todo:
-                a, b, depth, parent, values = todo.pop()
-                nodes, check = values[:, : nodes_at.size], values[:, nodes_at.size :]
-                if scale is None:  # the largest control, and velocity, on the segment
-                    size = np.maximum(np.max(np.abs(values), axis=1), 1e-300)
-                    n = size.size // 2
-                    scale = np.repeat([np.max(size[:n]), np.max(size[n:])], n)
-                miss = np.abs(barycentric(nodes, a, b - a, a + mid * (b - a)) - check)
-                err = float(np.max(miss / scale[:, None]))
-                noise = depth > 0 and err > parent / 8 and err <= _CONTROL_NOISE * tol
-                if err <= tol or noise or depth >= _CONTROL_DEPTH:
-                    pieces.append((a, b - a, k, nodes if err <= tol or noise else None))
-                else:  # both halves' values in one evaluation of the trajectory
-                    c = 0.5 * (a + b)
-                    both = self.direct(
-                        np.concatenate([c + local * (b - c), a + local * (c - a)]), k
-                    )
-                    right, left = both[:, : local.size], both[:, local.size :]
-                    todo += [(c, b, depth + 1, err, right), (a, c, depth + 1, err, left)]
+        if pieces is None:
+            pieces = _control_pieces(trajectory, segments, voltage, tol)
         self._pieces = sorted(pieces, key=lambda p: p[0])
         self._starts = [p[0] for p in self._pieces]  # (bisect: one time per call)
         # each table with a row of ones below: numerator and denominator of the barycentric
@@ -296,10 +330,7 @@ class _Controls:
     def direct(self, t: FloatArray, segment: int) -> FloatArray:
         """Controls and planned ``q̇`` at times ``t`` from the trajectory, on ``segment``
         (``(2n, N)``)."""
-        motion = self._trajectory.evaluate(t, segment)
-        u = motion.voltage if self._voltage else motion.force
-        assert u is not None
-        return np.concatenate([u.T, motion.qd.T])
+        return _direct(self._trajectory, t, segment, self._voltage)
 
     def __call__(self, t: float) -> FloatArray:
         """Controls and planned ``q̇`` at time ``t`` (``(2n,)``)."""
@@ -373,10 +404,16 @@ def simulate(
             stretches[-1].append(k)
         else:
             stretches.append([k])
+    # the controls of every stretch, from a few evaluations of the trajectory
+    by_segment: dict[int, list[_Piece]] = {}
+    all_segments = [k for st in stretches for k in st]
+    for piece in _control_pieces(trajectory, all_segments, drives is not None, rtol):
+        by_segment.setdefault(piece[2], []).append(piece)
     for stretch in stretches:
         origin = segments[stretch[0]].t_start
         length = segments[stretch[-1]].t_end - origin
-        controls = _Controls(trajectory, stretch, drives is not None, rtol)
+        own = [p for k in stretch for p in by_segment.get(k, [])]
+        controls = _Controls(trajectory, stretch, drives is not None, rtol, own)
 
         def rhs(
             tau: Any, y: FloatArray, controls: _Controls = controls, origin: float = origin

@@ -13,6 +13,8 @@ from .curves import Active, PhaseRhs
 __all__ = ["Segment", "TimeLaw"]
 
 FloatArray = NDArray[np.float64]
+Segments = int | NDArray[np.int64] | None
+"""A segment index for all times, one per time, or ``None`` (the segment each time is in)."""
 
 
 @dataclass(frozen=True)
@@ -62,27 +64,27 @@ class TimeLaw:
         """Segment boundaries (including 0 and the duration)."""
         return np.append(self._starts, self.duration)
 
-    def segment_index(self, t: ArrayLike, segment: int | None = None) -> NDArray[np.int64]:
+    def segment_index(self, t: ArrayLike, segment: Segments = None) -> NDArray[np.int64]:
         """Index of the segment at times ``t`` (at a boundary, the later one), or ``segment``
         for all of them when given."""
         tt = np.asarray(t, dtype=float)
-        if segment is not None:
-            return np.full(tt.shape, segment, dtype=np.int64)
+        if segment is not None:  # (one for all times, or one per time)
+            return np.broadcast_to(np.asarray(segment, dtype=np.int64), tt.shape).copy()
         idx = np.searchsorted(self._starts, tt, side="right") - 1
         return np.clip(idx, 0, len(self.segments) - 1)
 
-    def pieces(self, t: ArrayLike, segment: int | None = None) -> NDArray[np.int64]:
+    def pieces(self, t: ArrayLike, segment: Segments = None) -> NDArray[np.int64]:
         """Index of the path piece (between stops) at times ``t``."""
         tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
         idx = self.segment_index(tt, segment)
         return np.array([self.segments[int(i)].piece for i in idx], dtype=int)
 
     def evaluate(
-        self, t: ArrayLike, segment: int | None = None
+        self, t: ArrayLike, segment: Segments = None
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(s, ṡ, s̈)`` at times ``t`` (clipped to ``[0, duration]``); with ``segment``, on
-        that segment (extended to ``t`` — the one-sided values at its ends, where the
-        acceleration jumps)."""
+        that segment (or, an array of indices, each time on its own), extended to ``t`` — the
+        one-sided values at its ends, where the acceleration jumps."""
         tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
         idx = self.segment_index(tt, segment)
         s = np.empty(tt.shape)
