@@ -159,3 +159,21 @@ def test_simulation_controls_of_all_segments_at_once_equal_one_at_a_time(paper_s
         assert (a[3] is None) == (b[3] is None)
         if a[3] is not None and b[3] is not None:
             np.testing.assert_allclose(a[3], b[3], rtol=1e-14, atol=1e-14)
+
+
+def test_the_dense_checks_tangent_is_the_trajectorys_own() -> None:
+    """The dense check takes the direction of motion ``q′`` from the same evaluation as the
+    motion (``Trajectory.evaluate_with_dynamics``): bitwise ``Trajectory.tangent``, also on a
+    piecewise-linear path, whose corners are stops where ``q′`` jumps."""
+    from models import random_arm
+    from toptrack.path.explicit import LinearPath
+    from toptrack.verify import dense_times
+
+    system, lim = random_arm(2, 5)
+    path = LinearPath(np.array([[0.0, 0.0], [0.5, 0.2], [0.1, 0.6]]))
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
+    t = dense_times(sol.trajectory, 100)
+    motion, rnea, tangent = sol.trajectory.evaluate_with_dynamics(t)
+    assert np.array_equal(tangent, sol.trajectory.tangent(t))
+    assert np.array_equal(rnea, system.inverse_dynamics(motion.q, motion.qd, motion.qdd))
+    assert np.max(np.abs(np.diff(tangent, axis=0))) > 0.1  # (it jumps at the corner)

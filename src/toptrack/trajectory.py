@@ -101,9 +101,10 @@ class Trajectory:
 
     def evaluate_with_dynamics(
         self, t: ArrayLike, segment: Segments = None
-    ) -> tuple[Samples, FloatArray]:
-        """:meth:`evaluate`, and the inverse dynamics ``RNEA(q, q̇, q̈)`` of the samples
-        without friction (``(N, n)``, N·m), computed once for the forces."""
+    ) -> tuple[Samples, FloatArray, FloatArray]:
+        """:meth:`evaluate`, the inverse dynamics ``RNEA(q, q̇, q̈)`` of the samples without
+        friction (``(N, n)``, N·m) computed once for the forces, and the path tangent ``q′``
+        there (``(N, n)``; :meth:`tangent` where ``segment`` is ``None``)."""
         tt = np.atleast_1d(np.asarray(t, dtype=float))
         s, sd, sdd = self.time_law.evaluate(tt, segment)
         after = tt > self.duration
@@ -136,7 +137,7 @@ class Trajectory:
             tuple(self.system.coordinates),
             **drive,
         )
-        return samples, rnea
+        return samples, rnea, dq
 
     def tangent(self, t: ArrayLike) -> FloatArray:
         """The path tangent ``q′`` at times ``t`` (``(N, n)``; the direction the motion moves

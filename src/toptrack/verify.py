@@ -155,8 +155,8 @@ def dense_check(
 ]:
     """Largest limit violations and path residual on a dense resampling of the trajectory."""
     t = dense_times(trajectory, points_per_step)
-    motion, rnea = trajectory.evaluate_with_dynamics(t)
-    direction = trajectory.tangent(t)  # q′: the direction of motion, also at rest points
+    # q′: the direction of motion, also at rest points
+    motion, rnea, direction = trajectory.evaluate_with_dynamics(t)
     # the limits' own inverse dynamics of these samples is the one just computed
     system = cast(System, _KnownDynamics(system, motion, rnea))
     violations: dict[str, float] = {}
