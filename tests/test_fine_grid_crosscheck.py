@@ -252,3 +252,48 @@ def test_a_knot_switch_point_on_a_nearly_singular_row_starts() -> None:
     value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
     sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
     agree(sol, value, err)
+
+
+def _single_joint_pchip(reverse: bool) -> toptrack.Problem:
+    """A random 2-DOF arm whose second joint is held, on a PCHIP path: the moving joint turns
+    back at the knot s = 0.25, and on the arriving side of that cusp the limiter clipped
+    the slope of the knot before to three times the secant, so q′ ∝ ε² and q″ ∝ ε there
+    (``reverse``: the same path backwards, the flat side leaving the cusp at s = 0.75)."""
+    from models import random_arm
+
+    system, lim = random_arm(2, 3)
+    wp = np.random.default_rng(103).uniform(-1.0, 1.0, (5, 2))
+    wp[:, 1] = 0.3
+    path = SplinePath(wp[::-1].copy() if reverse else wp, interpolation="pchip")
+    return toptrack.Problem(system, path, [ForceLimit(lim["torque"])])
+
+
+def test_a_cusp_where_the_path_is_flat_to_second_order() -> None:
+    """The optimal arrival at such a cusp has ṡ² ≈ K/ε, unbounded (the joint decelerates to
+    rest at the waypoint at its torque limit), and the rows' inertia is round-off within
+    ~1e-4 of the cusp.  toptrack rests 2e-4 of the path before the cusp here
+    (phase_plane._REST_NOISE); it used to fail ("no extremal curve covers s = 0.249999 …
+    0.25").  Reference: the fine grid (2.9353323 ± 1.6e-7 s), which needs no special
+    treatment there.  The motion passes verification; its time is at most 3e-5 above the
+    reference (measured 7.7e-6) and not below it; backwards, the same time (a time-reversed
+    motion of this arm meets the same symmetric torque bounds)."""
+    problem = _single_joint_pchip(False)
+    rows = _torque_rows(problem.system, problem.path)
+    lim = problem.limits[0].values
+    value, err = extrapolated_time(rows, -lim, lim, 0.0, 1.0)
+    sol = toptrack.solve(problem)
+    assert sol.status == "optimal", sol.message
+    assert "s = 0.25 (at 0.0002 of the path)" in sol.message and "comes to rest" in sol.message
+    for kind, viol in sol.checks.relative_violations.items():
+        assert viol < 1e-9, kind
+    assert value - 3 * err <= sol.duration <= value * (1 + 3e-5)
+    back = toptrack.solve(_single_joint_pchip(True))
+    assert back.status == "optimal", back.message
+    assert back.duration == pytest.approx(sol.duration, rel=1e-10)
+    # the flat side is the arriving one; at the other cusps q″ is of its own size
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.phase_plane import _flat_side
+
+    projected = ProjectedLimits(problem.system, problem.path, problem.limits)
+    assert _flat_side(projected, 0.25, -1, 0.1) and not _flat_side(projected, 0.25, 1, 0.1)
+    assert not _flat_side(projected, 0.5, -1, 0.1) and not _flat_side(projected, 0.5, 1, 0.1)

@@ -42,6 +42,7 @@ from .curves import (
     bridge_curve,
     initial_active,
     integrate_curve,
+    safe_evaluate,
 )
 from .rows import acceleration_bounds
 from .switch_points import (
@@ -264,6 +265,21 @@ def solve_phase_plane(
         )
 
     delta = 1e-6 * length  # half-width of the bridge through a singular point
+    # the sides of cusps where q″ vanishes too (PCHIP beside a clipped slope): there the
+    # motion comes to rest a small gap before (after) the cusp — see _REST_NOISE
+    room = {  # (half the distance to the next cusp or end on each side of a cusp)
+        (x, side): 0.5 * min(abs(y - x) for y in [s_start, s_end, *cusps] if (y - x) * side > 0)
+        for x in cusps
+        for side in (-1, 1)
+    }
+    rest_sides = [
+        (x, side) for x in cusps for side in (-1, 1) if _flat_side(limits, x, side, room[x, side])
+    ]
+    gaps = {(x, side): _rest_gap(limits, x, side, room[x, side]) for x, side in rest_sides}
+
+    def edge(x: float, side: int) -> float:
+        """How far from the cusp ``x`` its own treatment begins on ``side``."""
+        return gaps.get((x, side), delta)
 
     def curve(y0: list[float], mode: int, label: str, meet: CurveSet | None = None) -> Curve:
         direction = 1 if mode == MAX else -1
@@ -271,10 +287,10 @@ def solve_phase_plane(
         # a curve ends where a cusp's bridge begins: beyond it the rows' inertia vanishes and
         # an extremal curve only runs off to ṡ → ∞ (the cusp's own halves cover the bridge)
         if direction > 0:
-            ahead = [x - delta for x in cusps if x - delta > y0[0]]
+            ahead = [x - edge(x, -1) for x in cusps if x - edge(x, -1) > y0[0]]
             limit = min([limit, *ahead])
         else:
-            ahead = [x + delta for x in cusps if x + delta < y0[0]]
+            ahead = [x + edge(x, 1) for x in cusps if x + edge(x, 1) < y0[0]]
             limit = max([limit, *ahead])
         return integrate_curve(
             limits,
@@ -325,7 +341,21 @@ def solve_phase_plane(
             if all(abs(p.s - q.s) > 16 * _EPS * length or p.side != q.side for q in points)
         ]
         # singular points and cusps first: their curves (and bridges) are always needed
-        structural = [p for p in new if p.kind in ("singular", "cusp")]
+        structural = [
+            p
+            for p in new
+            if p.kind == "singular" or (p.kind == "cusp" and (p.s, p.side) not in rest_sides)
+        ]
+        if _attempt == 0:  # the flat sides of cusps: from and to rest beside them
+            for x, side in rest_sides:
+                gap = gaps[(x, side)]
+                w = 0.5 * _rest_bridge(limits, x + side * gap, x)  # (a margin: 3/4 of it)
+                if side < 0:
+                    backward.append(curve([x - gap, 0.0], MIN, "cusp (arriving, from rest)"))
+                    if w > 0:
+                        bridges.append(bridge_curve(limits, x - gap, 0.0, x, w, "cusp (rest)"))
+                elif w > 0:
+                    bridges.append(bridge_curve(limits, x, w, x + gap, 0.0, "cusp (rest)"))
         for p in structural:
             (sa, va), (sb, vb) = start_states(p)
             if p.side <= 0 or p.kind == "singular":
@@ -342,6 +372,14 @@ def solve_phase_plane(
             if p.side >= 0 or p.kind == "singular"
             for sb, vb in [start_states(p)[1]]
         ]
+        if _attempt == 0:
+            early += [
+                curve(
+                    [x + gaps[(x, side)], 0.0], MAX, "cusp (leaving, to rest)", CurveSet(backward)
+                )
+                for x, side in rest_sides
+                if side > 0
+            ]
         # every extremal curve bounds the optimum from above (comparison principle): a
         # candidate strictly above one of them is not on the optimum, and its curves are
         # superfluous (round-off kinks where the MVC is practically infinite, say)
@@ -365,13 +403,100 @@ def solve_phase_plane(
         # point, say) still bounds the optimum where it exists: only a gap in the envelope
         # makes it matter, and then its reason is reported
         curves = [c for c in backward + forward + bridges if c.steps()]
-        result, gap = _assemble(limits, curves, s_start, s_end, sd_start, sd_end, rtol, at, cusps)
+        rests = [x + side * gaps[(x, side)] for x, side in rest_sides]
+        result, hole = _assemble(
+            limits, curves, s_start, s_end, sd_start, sd_end, rtol, at, cusps, rests
+        )
         result.switch_points = points
-        if gap is None:
+        if hole is None:
+            if rest_sides and result.status == "optimal":
+                places = ", ".join(
+                    f"{at(x)} (at {gaps[(x, side)] / length:.2g} of the path)"
+                    for x, side in sorted(rest_sides)
+                )
+                result.message += (
+                    f"; beside the joint-space reversals at {places}, where q″ vanishes as "
+                    "well, the motion comes to rest (the minimum time is approximated there: "
+                    "to ~1e-5 … 1e-4 relative)"
+                )
             return result
-        extra = np.linspace(gap[0], gap[1], 401)
+        extra = np.linspace(hole[0], hole[1], 401)
     result.status = "failed"
     return result
+
+
+_REST_NOISE = 1e-9
+"""Where the path's tangent vanishes to second order on one side of a cusp (q′ ∝ ε², q″ ∝ ε
+at a distance ε: PCHIP beside a knot whose slope the monotonicity limiter clipped to three
+times the secant), the optimal arrival is ṡ² ≈ K/ε — unbounded, the joints decelerating to
+rest at the cusp at a limit — and the rows' inertia a ∝ ε² carries the round-off of the
+path's q′ (a cancellation of O(1) terms), which the force a·s̈ there amplifies like ε⁻².
+toptrack lets the motion come to rest a gap ε₀ before the cusp (after it: start from rest)
+and bridges the rest with a slow constant-acceleration arc; the joints move by ~ε₀³ there.
+The time lost against the optimum grows like ε₀^(3/2), the force's round-off at the rest
+like ε₀⁻², so ε₀ is the smallest gap (:func:`_rest_gap`) at which ``ε·max|q′| / |q′(ε₀)|``,
+an estimate of the relative round-off of a there, is below this (the dense check allows
+1e-9 of a bound; the violations measured at 1e-4 were 0.075–0.6 of that estimate).  Against
+the fine-grid reference on three 2-DOF PCHIP cases (tests/test_fine_grid_crosscheck.py and
+the review sweep's seeds 24 and 79) the rest costs 7.7e-6 (ε₀ = 2e-4), 1.4e-5 (2.8e-4) and
+5.1e-5 (2.3e-3) of the minimum time; the dense check's largest force violation is then
+1.6e-10, 3.8e-10 and 2e-12 of the bound."""
+
+
+def _rest_gap(limits: ProjectedLimits, x: float, side: int, room: float) -> float:
+    """The gap before (``side`` −1) or after (+1) the cusp ``x`` where the motion rests: the
+    smallest of ``1e-4 · 2^(k/2)`` of the path (k = 0 … 12, at most ``room``) where the
+    round-off estimate of :data:`_REST_NOISE` holds (the largest where none does)."""
+    path = limits.path
+    length = float(path.s_end - path.s_start)
+    ladder = np.minimum(1e-4 * length * 2.0 ** (np.arange(13) / 2.0), room)
+    scale = float(np.max(np.abs(path.evaluate(np.linspace(path.s_start, path.s_end, 257))[1])))
+    dq = np.max(np.abs(path.evaluate(x + side * ladder)[1]), axis=1)
+    with np.errstate(divide="ignore"):
+        ok = np.nonzero(_EPS * scale / dq <= _REST_NOISE)[0]
+    return float(ladder[ok[0]] if ok.size else ladder[-1])
+
+
+def _flat_side(limits: ProjectedLimits, x: float, side: int, room: float) -> bool:
+    """Whether ``q″`` vanishes with ``q′`` on ``side`` of the cusp ``x``: it changes by more
+    than its own size within 1e-4 of the path (at most ``room``; where it is ∝ ε — elsewhere
+    it is nearly constant there)."""
+    length = float(limits.path.s_end - limits.path.s_start)
+    reach = min(1e-4 * length, room)
+    at = np.array([float(np.nextafter(x, side * np.inf)), x + side * reach])
+    ddq = limits.path.evaluate(at)[2]
+    return bool(np.max(np.abs(ddq[0])) < np.max(np.abs(ddq[1] - ddq[0])))
+
+
+def _rest_bridge(limits: ProjectedLimits, s_rest: float, s_cusp: float) -> float:
+    """The largest ``ṡ`` at the cusp ``s_cusp`` of a constant-acceleration arc from (or to)
+    rest at ``s_rest`` whose rows all stay within their bounds (at 33 points; the cusp's
+    own side at its end), or 0 if none."""
+    u = np.linspace(0.0, 1.0, 33)
+    at = s_rest + u * (s_cusp - s_rest)
+    at[-1] = float(np.nextafter(s_cusp, s_rest))
+    co = safe_evaluate(limits, at)
+    width = abs(s_cusp - s_rest)
+    sign = 1.0 if s_cusp > s_rest else -1.0  # (toward the cusp, or away from it, forward)
+
+    def fits(w: float) -> bool:
+        x = w * w * u[:, None]
+        val = co.a * (sign * w * w / (2 * width)) + co.b * x + co.d * np.sqrt(x) + co.c
+        return bool(np.all((val <= co.hi) & (val >= co.lo)))
+
+    if not fits(0.0):
+        return 0.0
+    hi = 1.0
+    while fits(hi) and hi < 1e150:
+        hi *= 2.0
+    lo = 0.0 if not fits(hi / 2) else hi / 2
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if fits(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def _envelope(
@@ -449,9 +574,11 @@ def _assemble(
     rtol: float,
     at: Callable[[float], str],
     cusps: list[float] | None = None,
+    rests: list[float] | None = None,
 ) -> tuple[PhasePlaneResult, tuple[float, float] | None]:
     """The optimal profile from the curves, or a failure; with the gap no curve covers.
-    At ``cusps`` (q′ = 0) the profile may jump."""
+    At ``cusps`` (q′ = 0) the profile may jump; at ``rests`` (beside flat sides of cusps) it
+    may reach rest."""
     length = s_end - s_start
     pieces, gap = _envelope(curves, s_start, s_end, length)
     if gap is not None:
@@ -507,7 +634,8 @@ def _assemble(
         va = float(curves[ia].velocity_at(np.array([_clip_to(curves[ia], sa, length)]))[0])
         vb = float(curves[ib].velocity_at(np.array([_clip_to(curves[ib], sa, length)]))[0])
         jump_ok = any(abs(sa - x) <= 1e-9 * length for x in cusps or [])
-        if not (jump_ok or abs(va - vb) <= tol) or not (va > tol and vb > tol):
+        rest_ok = any(abs(sa - x) <= 1e-9 * length for x in rests or [])
+        if not (jump_ok or abs(va - vb) <= tol) or not (rest_ok or (va > tol and vb > tol)):
             stalled = [c for c in (curves[ia], curves[ib]) if c.end == "stall"]
             c = stalled[0] if stalled else curves[ia]
             s_x = float(c.end_y[0])
