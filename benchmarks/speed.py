@@ -11,7 +11,8 @@ Ladders: toppra at 50 … 5,000 grid points (its default seidel solver, interpol
 discretization, the same limits; a Cartesian or implicit path is handed to it as a cubic
 spline through 4,001 exact joint-space samples of the path, the usual way); toptrack at
 rtol 1e-4 … 1e-12 (``solve(..., verify=False)``: the computation of the minimum-time motion
-only, as toppra's ``compute_trajectory``; verification is timed separately, once).
+only, as toppra's ``compute_trajectory``; the default call with its verification is timed
+separately, the median of 3–5 runs).
 
 Each entry is the median wall time of ``--repeat`` runs after one warm-up run, the peak of
 memory allocated during one run (tracemalloc: Python and numpy allocations), and the relative
@@ -271,15 +272,20 @@ def bench_one(b: Bench, repeat: int) -> None:
         value, wall, mem = timed(lambda n=n: b.toppra(n), repeat)
         b.rows.append(("toppra", f"N = {n}", value, abs(value - ref) / ref, wall, mem))
         print(f"   toppra N={n}: {value:.12f} {b.rows[-1][3]:.1e} {wall * 1e3:.2f} ms")
-    t0 = time.perf_counter()
+    # the default call (with its verification): the median of a few runs after a warm-up
     sol = toptrack.solve(b.problem)
+    walls = []
+    for _ in range(max(3, min(repeat, 5))):
+        t0 = time.perf_counter()
+        toptrack.solve(b.problem)
+        walls.append(time.perf_counter() - t0)
     b.rows.append(
         (
             "toptrack",
             "default + verify",
             sol.duration or float("nan"),
             abs((sol.duration or 0) - ref) / ref,
-            time.perf_counter() - t0,
+            statistics.median(walls),
             float("nan"),
         )
     )

@@ -384,12 +384,16 @@ def solve_phase_plane(
         # candidate strictly above one of them is not on the optimum, and its curves are
         # superfluous (round-off kinks where the MVC is practically infinite, say)
         kept = list(structural)
+        bound: CurveSet | None = None  # (the curves so far, packed once until one is added)
         for p in sorted((p for p in new if p.kind not in ("singular", "cusp")), key=lambda p: p.sd):
-            upper = float(CurveSet([c for c in backward + early if c.steps()]).velocity_at(p.s)[0])
+            if bound is None:
+                bound = CurveSet([c for c in backward + early if c.steps()])
+            upper = float(bound.velocity_at(p.s)[0])
             if p.sd > upper * (1 + 1e-6):
                 continue
             kept.append(p)
             backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point"))
+            bound = None
         points = sorted(points + kept, key=lambda p: (p.s, p.side))
         meet = CurveSet(backward)
         forward = [curve([s_start, sd_start], MAX, "initial state", meet)]
