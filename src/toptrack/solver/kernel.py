@@ -140,6 +140,14 @@ def stretch(edges: FloatArray, s: float) -> int:
 
 
 @_jit
+def position(edges: FloatArray, s: float) -> tuple[int, float]:
+    """The stretch ``k`` of ``s`` and its position ``x`` on it (−1 … 1 inside)."""
+    k = stretch(edges, s)
+    lo, hi = edges[k], edges[k + 1]
+    return k, (2.0 * s - (lo + hi)) / (hi - lo)
+
+
+@_jit
 def columns(
     edges: FloatArray,
     coef: FloatArray,
@@ -151,9 +159,7 @@ def columns(
     """Clenshaw's recurrence for the columns ``cols`` at ``s`` (NaN far off the path): four
     columns' recurrences interleaved at a time (independent chains, ~2.5× faster than one
     after the other; each column's arithmetic is the same)."""
-    k = stretch(edges, s)
-    lo, hi = edges[k], edges[k + 1]
-    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    k, x = position(edges, s)
     nc = cols.size
     if not (abs(x) <= 1.0 + 2.0 * margin):
         for i in range(nc):
@@ -194,9 +200,7 @@ def basis(edges: FloatArray, ndeg: IntArray, s: float, t: FloatArray) -> int:
     """The Chebyshev basis ``T_j(x)`` at ``s`` in ``t[:n]`` (three-term recurrence; ``x`` the
     position of ``s`` on its stretch): returns the stretch ``k``, and −1 (``t`` untouched)
     far off the path, where the interpolants are NaN."""
-    k = stretch(edges, s)
-    lo, hi = edges[k], edges[k + 1]
-    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    k, x = position(edges, s)
     if not (abs(x) <= 1.0 + 2.0 * margin):
         return -1
     n = ndeg[k]
