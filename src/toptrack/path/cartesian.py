@@ -39,6 +39,7 @@ wherever ``R = R₀``, i.e. at every configuration on the path — which is the 
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 from collections.abc import Mapping, Sequence
@@ -57,7 +58,9 @@ __all__ = ["Arc", "FrameEquations", "Line", "cartesian_path"]
 _EPS = float(np.finfo(float).eps)
 
 
+@functools.cache
 def _pinocchio() -> Any:
+    """The pinocchio module (imported once: the kinematics call this for every point)."""
     try:
         return importlib.import_module("pinocchio")
     except ImportError:  # pragma: no cover - depends on the installation
@@ -377,6 +380,7 @@ class FrameEquations(ImplicitEquations):
         self.length = length
         self.end_progress = length
         self._basis = _plane_basis(direction)
+        self._line_gradients = np.vstack([self._basis, direction])  # (constant on a line)
 
     def _setup_arc(self, arc: Arc) -> None:
         self.kind = "arc"
@@ -522,7 +526,7 @@ class FrameEquations(ImplicitEquations):
     def _geometry_gradients(self, p: FloatArray) -> FloatArray:
         """``∇g`` w.r.t. ``p`` of the geometric rows and σ: shape ``(3, 3)``."""
         if self.kind == "line":
-            return np.vstack([self._basis, self.line_direction])
+            return self._line_gradients
         rel = p - self.center
         x, y = float(self._e1 @ rel), float(self._e2 @ rel)
         rho2 = x * x + y * y
