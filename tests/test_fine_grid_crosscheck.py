@@ -283,7 +283,7 @@ def test_a_cusp_where_the_path_is_flat_to_second_order() -> None:
     value, err = extrapolated_time(rows, -lim, lim, 0.0, 1.0)
     sol = toptrack.solve(problem)
     assert sol.status == "optimal", sol.message
-    assert "s = 0.25 (at 0.0002 of the path)" in sol.message and "comes to rest" in sol.message
+    assert "comes to rest 0.0002 of the path before s = 0.25," in sol.message
     for kind, viol in sol.checks.relative_violations.items():
         assert viol < 1e-9, kind
     assert value - 3 * err <= sol.duration <= value * (1 + 3e-5)
@@ -297,3 +297,34 @@ def test_a_cusp_where_the_path_is_flat_to_second_order() -> None:
     projected = ProjectedLimits(problem.system, problem.path, problem.limits)
     assert _flat_side(projected, 0.25, -1, 0.1) and not _flat_side(projected, 0.25, 1, 0.1)
     assert not _flat_side(projected, 0.5, -1, 0.1) and not _flat_side(projected, 0.5, 1, 0.1)
+
+
+def test_a_joint_that_turns_back_twice_within_2e_4_of_the_path() -> None:
+    """A random 2-DOF arm, its second joint held, along q₁ = 1e-3 u² + 4 u³ (u = s − ½):
+    q′₁ vanishes at s = ½ and 1.7e-4 before it, where the MVC is steep.  The switch-point
+    search's sampling of the MVC and its bisections of kinks between pairs of rows must use
+    the same arithmetic (kernel.all_columns and kernel.columns): with the sampling in the
+    event scan's form (basis times coefficients, equal to round-off only) it failed, "no
+    extremal curve covers s = 0.4997494 … 0.4997689" (found by review).  Reference: the fine
+    grid (1.1357838 ± 2e-7 s)."""
+    from models import random_arm
+
+    system, lim = random_arm(2, 3)
+
+    def q(s: np.ndarray) -> np.ndarray:
+        u = s - 0.5
+        return np.column_stack([1e-3 * u**2 + 4 * u**3, np.full_like(s, 0.3)])
+
+    def dq(s: np.ndarray) -> np.ndarray:
+        u = s - 0.5
+        return np.column_stack([2e-3 * u + 12 * u**2, np.zeros_like(s)])
+
+    def ddq(s: np.ndarray) -> np.ndarray:
+        u = s - 0.5
+        return np.column_stack([2e-3 + 24 * u, np.zeros_like(s)])
+
+    path = CallablePath(q, dq, ddq, 0.0, 1.0, 2)
+    rows = _torque_rows(system, path)
+    value, err = extrapolated_time(rows, -lim["torque"], lim["torque"], 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
+    agree(sol, value, err)

@@ -208,13 +208,16 @@ def _knotted_limits() -> tuple[ChebyshevLimits, SplinePath]:
 
 
 def test_compiled_coefficient_evaluations_agree() -> None:
-    """The kernel evaluates the interpolants three ways: Clenshaw's recurrence with four
-    columns interleaved (:func:`kernel.columns`, the right-hand side), the basis times the
-    coefficients for every column (:func:`kernel.every_column`, the event scan) and for a few
-    (:func:`kernel.some_columns`, the location of one event).  Reference: numpy's own sum
-    ``cos(j arccos x) @ c`` (``ChebyshevLimits``, independent arithmetic), to round-off of
-    each column's size; and the two basis forms bitwise equal (an event located on one event
-    function must see the value the scan of all of them saw)."""
+    """The kernel evaluates the interpolants two ways: Clenshaw's recurrence (four columns
+    interleaved, :func:`kernel.columns`, for the right-hand side and the MVC of a few rows;
+    all of them, :func:`kernel.all_columns`, for the switch-point search's sampling of the
+    MVC) and the basis times the coefficients for every column (:func:`kernel.every_column`,
+    the event scan) and for a few (:func:`kernel.some_columns`, the location of one event).
+    Reference: numpy's own sum ``cos(j arccos x) @ c`` (``ChebyshevLimits``, independent
+    arithmetic), to round-off of each column's size; and each pair of forms bitwise equal (an
+    event located on one event function must see the value the scan of all of them saw; a
+    kink between two pairs of rows is bisected on the values the sampling saw — with the
+    sampling in the basis form, a near-cusp path failed)."""
     from toptrack.solver.curves import compiled_kernel
 
     limits, path = _knotted_limits()
@@ -225,13 +228,15 @@ def test_compiled_coefficient_evaluations_agree() -> None:
     ref = np.concatenate([ref, limits.evaluate(s).e, limits.evaluate(s).ed], axis=1)
     assert ref.shape[1] == ncol
     size = np.max(np.abs(ref), axis=0) + 1e-300
-    every, some, clen = np.empty(ncol), np.empty(ncol), np.empty(ncol)
+    every, some, clen, full = np.empty(ncol), np.empty(ncol), np.empty(ncol), np.empty(ncol)
     cols = np.arange(ncol, dtype=np.int64)[::-1].copy()  # (any order, any count)
     for i, x in enumerate(s):
         kernel.every_column(k.edges, k.coef, k.ndeg, float(x), every)
         kernel.some_columns(k.edges, k.coef, k.ndeg, float(x), cols, some)
         kernel.columns(k.edges, k.coef, k.ndeg, float(x), cols, clen)
+        kernel.all_columns(k.edges, k.coef, k.ndeg, float(x), full)
         assert np.array_equal(every[cols], some)
+        assert np.array_equal(full[cols], clen)  # (the switch-point search's forms)
         assert np.all(np.abs(every - ref[i]) <= 1e-13 * size)
         assert np.all(np.abs(clen - ref[i][cols]) <= 1e-13 * size[cols])
     for count in (1, 2, 3, 5):  # the interleaved recurrence's ragged last group

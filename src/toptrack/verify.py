@@ -157,8 +157,10 @@ def dense_check(
     t = dense_times(trajectory, points_per_step)
     # q′: the direction of motion, also at rest points
     motion, rnea, direction = trajectory.evaluate_with_dynamics(t)
-    # the limits' own inverse dynamics of these samples is the one just computed
-    system = cast(System, _KnownDynamics(system, motion, rnea))
+    # the limits' own inverse dynamics of these samples is the one just computed (when they
+    # are checked against the trajectory's own system)
+    if system is trajectory.system:
+        system = cast(System, _KnownDynamics(system, motion, rnea))
     violations: dict[str, float] = {}
     relative: dict[str, float] = {}
     worst: dict[str, dict[str, Any]] = {}

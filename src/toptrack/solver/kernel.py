@@ -219,8 +219,10 @@ def every_column(
 ) -> None:
     """Every column at ``s`` (NaN far off the path): the basis (:func:`basis`), then the sum
     ``Σ_j T_j c_j`` over contiguous rows of ``coef`` — vectorized over the columns, ~3× faster
-    than Clenshaw's recurrence per column.  Each column's value is bitwise that of
-    :func:`some_columns` (the same products, summed in the same order)."""
+    than Clenshaw's recurrence per column: the event scan's form.  Each column's value is
+    bitwise that of :func:`some_columns` (the same products, summed in the same order); it
+    differs from :func:`columns` and :func:`all_columns` at round-off, which is why the
+    switch-point search, whose sampling and bisections must agree, uses those."""
     t = np.empty(coef.shape[1])
     k = basis(edges, ndeg, s, t)
     ncol = coef.shape[2]
@@ -234,6 +236,31 @@ def every_column(
         tj = t[j]
         for i in range(ncol):
             out[i] += tj * coef[k, j, i]
+
+
+@_jit
+def all_columns(
+    edges: FloatArray, coef: FloatArray, ndeg: IntArray, s: float, out: FloatArray
+) -> None:
+    """:func:`columns` for every column: Clenshaw's recurrence over contiguous rows of
+    ``coef`` (each column's arithmetic that of :func:`columns`, so the MVC sampled here and
+    the MVC of a few rows, :func:`profile_rows` and :func:`pair_mvc`, agree bitwise)."""
+    k, x = position(edges, s)
+    ncol = coef.shape[2]
+    if not (abs(x) <= 1.0 + 2.0 * margin):
+        for i in range(ncol):
+            out[i] = nan
+        return
+    x2 = 2.0 * x
+    c1 = np.zeros(ncol)
+    c2 = np.zeros(ncol)
+    for j in range(ndeg[k] - 1, 0, -1):
+        for i in range(ncol):
+            tmp = x2 * c1[i] - c2[i] + coef[k, j, i]
+            c2[i] = c1[i]
+            c1[i] = tmp
+    for i in range(ncol):
+        out[i] = x * c1[i] - c2[i] + coef[k, 0, i]
 
 
 @_jit
@@ -1483,7 +1510,7 @@ def profile_points(
     co = np.empty(coef.shape[2])
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     for p in range(s.size):
-        every_column(edges, coef, ndeg, s[p], co)
+        all_columns(edges, coef, ndeg, s[p], co)
         if m > 0:
             best, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
             acc[p] = best
@@ -1633,7 +1660,7 @@ def tangent_values(
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     bounds = np.empty(2)
     for p in range(s.size):
-        every_column(edges, coef, ndeg, s[p], co)
+        all_columns(edges, coef, ndeg, s[p], co)
         v, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
         if bj < 0 or not math.isfinite(v):
             out[p] = nan
@@ -1668,7 +1695,7 @@ def velocity_values(
         if r == 0:
             out[p] = nan
             continue
-        every_column(edges, coef, ndeg, s[p], co)
+        all_columns(edges, coef, ndeg, s[p], co)
         best, row = velocity_cap(co, m, r, elo, ehi)
         v = best if math.isfinite(best) else 0.0
         need = -co[4 * m + r + row] * v * v / co[4 * m + row]

@@ -267,8 +267,10 @@ def solve_phase_plane(
     delta = 1e-6 * length  # half-width of the bridge through a singular point
     # the sides of cusps where q″ vanishes too (PCHIP beside a clipped slope): there the
     # motion comes to rest a small gap before (after) the cusp — see _REST_NOISE
-    room = {  # (half the distance to the next cusp or end on each side of a cusp)
-        (x, side): 0.5 * min(abs(y - x) for y in [s_start, s_end, *cusps] if (y - x) * side > 0)
+    # (half the distance to the next cusp, breakpoint — a knot, where q″ jumps — or end)
+    marks = [s_start, s_end, *cusps, *limits.breakpoints]
+    room = {
+        (x, side): 0.5 * min(abs(y - x) for y in marks if (y - x) * side > 0)
         for x in cusps
         for side in (-1, 1)
     }
@@ -276,6 +278,13 @@ def solve_phase_plane(
         (x, side) for x in cusps for side in (-1, 1) if _flat_side(limits, x, side, room[x, side])
     ]
     gaps = {(x, side): _rest_gap(limits, x, side, room[x, side]) for x, side in rest_sides}
+    # the bridge across each rest (its largest ṡ at the cusp, with a margin: 3/4 of the
+    # force it may take); a side with none keeps the cusp's own treatment
+    widths = {
+        (x, side): 0.5 * _rest_bridge(limits, x + side * gaps[(x, side)], x)
+        for x, side in rest_sides
+    }
+    rest_sides = [key for key in rest_sides if widths[key] > 0]
 
     def edge(x: float, side: int) -> float:
         """How far from the cusp ``x`` its own treatment begins on ``side``."""
@@ -286,11 +295,14 @@ def solve_phase_plane(
         limit = s_end if direction > 0 else s_start
         # a curve ends where a cusp's bridge begins: beyond it the rows' inertia vanishes and
         # an extremal curve only runs off to ṡ → ∞ (the cusp's own halves cover the bridge)
+        # (or, from inside a rest's gap, where its own bridge begins)
         if direction > 0:
             ahead = [x - edge(x, -1) for x in cusps if x - edge(x, -1) > y0[0]]
+            ahead += [x - delta for x in cusps if x - edge(x, -1) <= y0[0] < x - delta]
             limit = min([limit, *ahead])
         else:
             ahead = [x + edge(x, 1) for x in cusps if x + edge(x, 1) < y0[0]]
+            ahead += [x + delta for x in cusps if x + delta < y0[0] <= x + edge(x, 1)]
             limit = max([limit, *ahead])
         return integrate_curve(
             limits,
@@ -346,15 +358,20 @@ def solve_phase_plane(
             for p in new
             if p.kind == "singular" or (p.kind == "cusp" and (p.s, p.side) not in rest_sides)
         ]
+        # candidates inside a rest's gap are not on the motion (it rests there)
+        new = [
+            p
+            for p in new
+            if p.kind in ("singular", "cusp")
+            or not any(0 < (p.s - x) * side < gaps[(x, side)] for x, side in rest_sides)
+        ]
         if _attempt == 0:  # the flat sides of cusps: from and to rest beside them
             for x, side in rest_sides:
-                gap = gaps[(x, side)]
-                w = 0.5 * _rest_bridge(limits, x + side * gap, x)  # (a margin: 3/4 of it)
+                gap, w = gaps[(x, side)], widths[(x, side)]
                 if side < 0:
                     backward.append(curve([x - gap, 0.0], MIN, "cusp (arriving, from rest)"))
-                    if w > 0:
-                        bridges.append(bridge_curve(limits, x - gap, 0.0, x, w, "cusp (rest)"))
-                elif w > 0:
+                    bridges.append(bridge_curve(limits, x - gap, 0.0, x, w, "cusp (rest)"))
+                else:
                     bridges.append(bridge_curve(limits, x, w, x + gap, 0.0, "cusp (rest)"))
         for p in structural:
             (sa, va), (sb, vb) = start_states(p)
@@ -415,13 +432,14 @@ def solve_phase_plane(
         if hole is None:
             if rest_sides and result.status == "optimal":
                 places = ", ".join(
-                    f"{at(x)} (at {gaps[(x, side)] / length:.2g} of the path)"
+                    f"{gaps[(x, side)] / length:.2g} of the path "
+                    f"{'before' if side < 0 else 'after'} {at(x)}"
                     for x, side in sorted(rest_sides)
                 )
                 result.message += (
-                    f"; beside the joint-space reversals at {places}, where q″ vanishes as "
-                    "well, the motion comes to rest (the minimum time is approximated there: "
-                    "to ~1e-5 … 1e-4 relative)"
+                    f"; the motion comes to rest {places}, a joint-space reversal where q″ "
+                    "vanishes as well (the minimum time is approximated there: 8e-6 … 5e-5 "
+                    "relative on the cases measured against a fine-grid reference)"
                 )
             return result
         extra = np.linspace(hole[0], hole[1], 401)
