@@ -71,6 +71,24 @@ def test_dense_check_computes_the_inverse_dynamics_of_its_samples_once(
     assert shared[0] == separate[0] and shared[1] == separate[1] and shared[4] == separate[4]
 
 
+def test_dense_check_against_another_model_uses_that_model(paper_solutions) -> None:  # type: ignore[no-untyped-def]
+    """The dense check's forces of another system than the trajectory's (here 1.5 times the
+    paper arm's inertia, no gravity term) come from that system: the reuse of the
+    trajectory's own inverse dynamics applies to its own system only (a review found the
+    check passing such a motion)."""
+    sol = paper_solutions["a"]
+    p = sol.problem
+    heavier = TensorSystem(
+        ["q1", "q2"],
+        [["1.5*(3 + 2*cos(q2))", "1.5*(1 + cos(q2))"], ["1.5*(1 + cos(q2))", "1.5"]],
+    )
+    limits = [ForceLimit([3.0, 2.0])]
+    own = dense_check(p.system, p.path, limits, sol.trajectory)
+    other = dense_check(heavier, p.path, limits, sol.trajectory)
+    assert own[1]["force"] < 1e-9
+    assert other[1]["force"] > 0.3  # (|Q1| = 3 at its bound, times 1.5)
+
+
 def test_simulation_detects_a_model_mismatch(arm, paper_solutions) -> None:  # type: ignore[no-untyped-def]
     sol = paper_solutions["a"]
     heavier = TensorSystem(
