@@ -24,13 +24,7 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from .integrate.rk import (
-    DENSE_NODES,
-    DENSE_WEIGHTS,
-    IntegrationFailure,
-    barycentric,
-    make_stepper,
-)
+from .integrate.rk import DENSE_NODES, IntegrationFailure, barycentric, make_stepper
 from .limits.base import Limit
 from .path.base import Path
 from .system.base import System
@@ -312,12 +306,6 @@ class _Controls:
             pieces = _control_pieces(trajectory, segments, voltage, tol)
         self._pieces = sorted(pieces, key=lambda p: p[0])
         self._starts = [p[0] for p in self._pieces]  # (bisect: one time per call)
-        # each table with a row of ones below: numerator and denominator of the barycentric
-        # formula in one product
-        self._ext = [
-            None if p[3] is None else np.vstack([p[3], np.ones(p[3].shape[1])])
-            for p in self._pieces
-        ]
 
     @property
     def pieces(self) -> int:
@@ -340,13 +328,6 @@ class _Controls:
         start, width, segment, table = self._pieces[k]
         if table is None:
             return self.direct(np.array([t]), segment)[:, 0]
-        diff = (t - start) / width - DENSE_NODES
-        if diff.all():  # (not on an anchor)
-            ext = self._ext[k]
-            assert ext is not None
-            r = ext @ (DENSE_WEIGHTS / diff)
-            if r[-1] != 0.0:  # (far outside the interval the denominator can vanish)
-                return np.asarray(r[:-1] / r[-1], dtype=float)
         return barycentric(table, start, width, t)
 
 

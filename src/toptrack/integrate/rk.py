@@ -96,9 +96,8 @@ def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatA
     scalar = tt.ndim == 0
     if scalar:  # (one time: the same formula without the vectorization, called per stage)
         diff1 = (float(tt) - t0) / h - _CHEB
-        hit = np.flatnonzero(diff1 == 0.0)
-        if hit.size:
-            return np.array(values[:, hit[0]], dtype=float)
+        if not diff1.all():  # (on an anchor)
+            return np.array(values[:, np.flatnonzero(diff1 == 0.0)[0]], dtype=float)
         w = _CHEB_W / diff1
         den = w.sum()
         if den == 0.0:  # (far outside the step the denominator can vanish)

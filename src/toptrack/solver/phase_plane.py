@@ -267,24 +267,9 @@ def solve_phase_plane(
     delta = 1e-6 * length  # half-width of the bridge through a singular point
     # the sides of cusps where q″ vanishes too (PCHIP beside a clipped slope): there the
     # motion comes to rest a small gap before (after) the cusp — see _REST_NOISE
-    # (half the distance to the next cusp, breakpoint — a knot, where q″ jumps — or end)
-    marks = [s_start, s_end, *cusps, *limits.breakpoints]
-    room = {
-        (x, side): 0.5 * min(abs(y - x) for y in marks if (y - x) * side > 0)
-        for x in cusps
-        for side in (-1, 1)
-    }
-    rest_sides = [
-        (x, side) for x in cusps for side in (-1, 1) if _flat_side(limits, x, side, room[x, side])
-    ]
-    gaps = {(x, side): _rest_gap(limits, x, side, room[x, side]) for x, side in rest_sides}
-    # the bridge across each rest (its largest ṡ at the cusp, with a margin: 3/4 of the
-    # force it may take); a side with none keeps the cusp's own treatment
-    widths = {
-        (x, side): 0.5 * _rest_bridge(limits, x + side * gaps[(x, side)], x)
-        for x, side in rest_sides
-    }
-    rest_sides = [key for key in rest_sides if widths[key] > 0]
+    rests = _rest_sides(limits, cusps, s_start, s_end)
+    gaps = {key: gap for key, (gap, _) in rests.items()}
+    rest_sides = sorted(rests)
 
     def edge(x: float, side: int) -> float:
         """How far from the cusp ``x`` its own treatment begins on ``side``."""
@@ -366,8 +351,7 @@ def solve_phase_plane(
             or not any(0 < (p.s - x) * side < gaps[(x, side)] for x, side in rest_sides)
         ]
         if _attempt == 0:  # the flat sides of cusps: from and to rest beside them
-            for x, side in rest_sides:
-                gap, w = gaps[(x, side)], widths[(x, side)]
+            for (x, side), (gap, w) in rests.items():
                 if side < 0:
                     backward.append(curve([x - gap, 0.0], MIN, "cusp (arriving, from rest)"))
                     bridges.append(bridge_curve(limits, x - gap, 0.0, x, w, "cusp (rest)"))
@@ -424,9 +408,17 @@ def solve_phase_plane(
         # point, say) still bounds the optimum where it exists: only a gap in the envelope
         # makes it matter, and then its reason is reported
         curves = [c for c in backward + forward + bridges if c.steps()]
-        rests = [x + side * gaps[(x, side)] for x, side in rest_sides]
         result, hole = _assemble(
-            limits, curves, s_start, s_end, sd_start, sd_end, rtol, at, cusps, rests
+            limits,
+            curves,
+            s_start,
+            s_end,
+            sd_start,
+            sd_end,
+            rtol,
+            at,
+            cusps,
+            [x + side * gap for (x, side), gap in gaps.items()],
         )
         result.switch_points = points
         if hole is None:
@@ -434,7 +426,7 @@ def solve_phase_plane(
                 places = ", ".join(
                     f"{gaps[(x, side)] / length:.2g} of the path "
                     f"{'before' if side < 0 else 'after'} {at(x)}"
-                    for x, side in sorted(rest_sides)
+                    for x, side in rest_sides
                 )
                 result.message += (
                     f"; the motion comes to rest {places}, a joint-space reversal where q″ "
@@ -463,6 +455,27 @@ the fine-grid reference on three 2-DOF PCHIP cases (tests/test_fine_grid_crossch
 the review sweep's seeds 24 and 79) the rest costs 7.7e-6 (ε₀ = 2e-4), 1.4e-5 (2.8e-4) and
 5.1e-5 (2.3e-3) of the minimum time; the dense check's largest force violation is then
 1.6e-10, 3.8e-10 and 2e-12 of the bound."""
+
+
+def _rest_sides(
+    limits: ProjectedLimits, cusps: list[float], s_start: float, s_end: float
+) -> dict[tuple[float, int], tuple[float, float]]:
+    """The flat sides of the cusps (:func:`_flat_side`) where the motion rests: ``(cusp,
+    side) → (gap, ṡ at the cusp of the bridge across it)``, within half the distance to the
+    next cusp, breakpoint (a knot, where q″ jumps) or end; a side without a feasible bridge
+    keeps the cusp's own treatment.  The bridge takes 3/4 of the force it may (ṡ halved)."""
+    marks = [s_start, s_end, *cusps, *limits.breakpoints]
+    out: dict[tuple[float, int], tuple[float, float]] = {}
+    for x in cusps:
+        for side in (-1, 1):
+            room = 0.5 * min(abs(y - x) for y in marks if (y - x) * side > 0)
+            if not _flat_side(limits, x, side, room):
+                continue
+            gap = _rest_gap(limits, x, side, room)
+            w = 0.5 * _rest_bridge(limits, x + side * gap, x)
+            if w > 0:
+                out[(x, side)] = (gap, w)
+    return out
 
 
 def _rest_gap(limits: ProjectedLimits, x: float, side: int, room: float) -> float:
