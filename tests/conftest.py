@@ -42,3 +42,17 @@ def paper_solutions(paper_problems):  # type: ignore[no-untyped-def]
     import toptrack
 
     return {case: toptrack.solve(p) for case, p in paper_problems.items()}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _problem_cache(tmp_path_factory):  # type: ignore[no-untyped-def]
+    """``toptrack solve`` caches loaded problems on disk (toptrack.io.cache): the tests (and
+    the processes they start) use a fresh directory of their own, never the user's."""
+    folder = tmp_path_factory.mktemp("toptrack-cache")
+    old = os.environ.get("TOPTRACK_CACHE_DIR")
+    os.environ["TOPTRACK_CACHE_DIR"] = str(folder)
+    yield folder
+    if old is None:
+        del os.environ["TOPTRACK_CACHE_DIR"]
+    else:
+        os.environ["TOPTRACK_CACHE_DIR"] = old

@@ -65,6 +65,12 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="skip the forward simulation of the equations of motion",
     )
+    solve.add_argument(
+        "--no-cache",
+        action="store_true",
+        help="parse FILE afresh, without the on-disk cache of problems given by equations "
+        "($TOPTRACK_CACHE_DIR, else ~/.cache/toptrack; see README)",
+    )
     paper = sub.add_parser("paper", help="reproduce the seed paper's example (Section 5)")
     paper.add_argument(
         "--outdir",
@@ -93,7 +99,7 @@ def _solve(args: argparse.Namespace) -> int:
         check_writable(args.plot, "--plot")
         if os.path.splitext(args.plot)[1].lower() not in (".png", ".pdf", ".svg"):
             raise InputError("--plot", "must end in .png, .pdf or .svg", args.plot)
-    problem = load(args.file)
+    problem = load(args.file, cache=not args.no_cache)
     options: dict[str, object] = {}
     for key in ("rtol", "method"):
         value = getattr(args, key)

@@ -23,6 +23,7 @@ import numpy as np
 import sympy as sp
 
 from .errors import ExpressionError, InputError
+from .generated import GeneratedFunction
 
 __all__ = [
     "FUNCTIONS",
@@ -223,7 +224,7 @@ def compile_function(
     args: Sequence[Sequence[sp.Symbol]],
     outputs: Sequence[sp.Expr],
     shape: tuple[int, ...],
-) -> Callable[..., np.ndarray]:
+) -> GeneratedFunction:
     """Compile sympy ``outputs`` into a vectorized numpy function.
 
     ``args`` lists the symbol vectors of the function's arguments: the function is called as
@@ -255,9 +256,4 @@ def compile_function(
         idx = ", ".join(str(int(i)) for i in index)
         lines.append(f"    _out[..., {idx}] = {printer.doprint(expr)}")
     lines.append("    return _out")
-    source = "\n".join(lines)
-    namespace: dict[str, Any] = {"numpy": np}
-    exec(compile(source, f"<toptrack:{name}>", "exec"), namespace)
-    function: Callable[..., np.ndarray] = namespace[name]
-    function.__doc__ = f"Compiled by toptrack from sympy expressions.\n\n{source}"
-    return function
+    return GeneratedFunction(name, "\n".join(lines))

@@ -29,10 +29,19 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..errors import InputError, SchemaError
-from ..expressions import evaluate_number
 from ..problem import Problem
 
 __all__ = ["SCHEMA", "load", "loads", "problem_from_dict"]
+
+
+def evaluate_number(
+    value: Any, field: str, parameters: Mapping[str, float] | None = None, **options: Any
+) -> float:
+    """:func:`toptrack.expressions.evaluate_number`, imported (with sympy) on first use."""
+    from ..expressions import evaluate_number as evaluate
+
+    return evaluate(value, field, parameters, **options)
+
 
 # field -> (required, nested schema or None)
 _END: dict[str, Any] = {"q": (False, None), "progress": (False, None), "guess": (False, None)}
@@ -557,12 +566,11 @@ def _strict_loader() -> Any:
     return StrictLoader
 
 
-def loads(text: str, *, source: str = "") -> Problem:
-    """Parse a problem from YAML text."""
+def _parse_yaml(text: str, source: str) -> Any:
     import yaml
 
     try:
-        data = yaml.load(text, Loader=_strict_loader())  # a SafeLoader subclass
+        return yaml.load(text, Loader=_strict_loader())  # a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -570,19 +578,42 @@ def loads(text: str, *, source: str = "") -> Problem:
         raise SchemaError(
             source or "problem", f"is not valid YAML{where}: {problem}", None, show_value=False
         ) from None
-    return problem_from_dict(data, source=source)
 
 
-def load(path: str | os.PathLike[str]) -> Problem:
-    """Read a problem file (YAML)."""
+def loads(text: str, *, source: str = "") -> Problem:
+    """Parse a problem from YAML text."""
+    return problem_from_dict(_parse_yaml(text, source), source=source)
+
+
+def load(path: str | os.PathLike[str], *, cache: bool = False) -> Problem:
+    """Read a problem file (YAML).
+
+    With ``cache=True`` (what ``toptrack solve`` does), a problem given by equations is stored
+    on disk after it is parsed and loaded from there, without sympy, while neither the file
+    nor toptrack changes: see :mod:`toptrack.io.cache`.
+    """
     name = os.fspath(path)
     try:
-        with open(name, encoding="utf-8") as fh:
-            text = fh.read()
+        with open(name, "rb") as fh:
+            content = fh.read()
+        text = content.decode("utf-8")
     except FileNotFoundError:
         raise InputError("FILE", "no such problem file", name) from None
     except IsADirectoryError:
         raise InputError("FILE", "is a directory, not a problem file", name) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError("FILE", f"cannot be read: {exc}", name) from None
-    return loads(text, source=name)
+    if not cache:
+        return loads(text, source=name)
+    from . import cache as disk
+
+    entry = disk.entry_path(content, name)
+    cached = disk.read_entry(entry)
+    if isinstance(cached, Problem):
+        return cached
+    data = _parse_yaml(text, name)
+    problem = problem_from_dict(data, source=name)
+    system = data.get("system") if isinstance(data, Mapping) else None
+    if isinstance(system, Mapping) and system.get("urdf") is None and system.get("robot") is None:
+        disk.write_entry(entry, problem)
+    return problem

@@ -25,6 +25,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -97,7 +98,7 @@ class SymbolicEquations(ImplicitEquations):
     ):
         import sympy as sp
 
-        from ..expressions import check_name, compile_function, parse_expression
+        from ..expressions import check_name, compile_function
 
         names = [check_name(c, f"coordinates[{i}]") for i, c in enumerate(coordinates)]
         self.coordinates = tuple(names)
@@ -111,33 +112,17 @@ class SymbolicEquations(ImplicitEquations):
                 f"{len(constraints)}",
                 list(constraints),
             )
-        q = [sp.Symbol(c, real=True) for c in names]
-        params = dict(parameters or {})
-        namespace = {
-            **dict(zip(names, q, strict=True)),
-            **{k: sp.Symbol(k, real=True) for k in params},
-        }
-        subs = {namespace[k]: sp.Float(v, 17) for k, v in params.items()}
-        fs = [
-            parse_expression(e, f"constraints[{i}]", namespace).xreplace(subs)
-            for i, e in enumerate(constraints)
-        ]
+        self._definition = (list(constraints), progress, dict(parameters or {}))
+        fs, sigma, q = self._parsed
         for i, f in enumerate(fs):
             if not f.free_symbols & set(q):
                 raise PathError(
                     f"constraints[{i}]", "does not depend on the coordinates", constraints[i]
                 )
-        sigma = (
-            q[0]
-            if progress is None
-            else parse_expression(progress, "progress", namespace).xreplace(subs)
-        )
         if not sigma.free_symbols & set(q):
             raise PathError("progress", "does not depend on the coordinates", progress)
         self.constraint_names = tuple(f"f{i + 1}" for i in range(n - 1))
         self.progress_name = names[0] if progress is None else str(progress).strip()
-        self.constraint_exprs = tuple(fs)
-        self.progress_expr = sigma
         rows = [*fs, sigma]
         v = [sp.Symbol(f"v{i}", real=True) for i in range(n)]
         jac = [sp.diff(r, x) for r in rows for x in q]
@@ -148,6 +133,47 @@ class SymbolicEquations(ImplicitEquations):
         self._values = compile_function("path_values", [q], rows, (n,))
         self._jacobian = compile_function("path_jacobian", [q], jac, (n, n))
         self._second = compile_function("path_second", [q, v], second, (n,))
+
+    @cached_property
+    def _parsed(self) -> tuple[list[Any], Any, list[Any]]:
+        """The constraint expressions, the progress expression and the coordinate symbols
+        (parameters substituted)."""
+        import sympy as sp
+
+        from ..expressions import parse_expression
+
+        constraints, progress, params = self._definition
+        q = [sp.Symbol(c, real=True) for c in self.coordinates]
+        namespace = {
+            **dict(zip(self.coordinates, q, strict=True)),
+            **{k: sp.Symbol(k, real=True) for k in params},
+        }
+        subs = {namespace[k]: sp.Float(v, 17) for k, v in params.items()}
+        fs = [
+            parse_expression(e, f"constraints[{i}]", namespace).xreplace(subs)
+            for i, e in enumerate(constraints)
+        ]
+        sigma = (
+            q[0]
+            if progress is None
+            else parse_expression(progress, "progress", namespace).xreplace(subs)
+        )
+        return fs, sigma, q
+
+    @property
+    def constraint_exprs(self) -> tuple[Any, ...]:
+        """The constraints ``f^M(q)`` as sympy expressions (parameters substituted)."""
+        return tuple(self._parsed[0])
+
+    @property
+    def progress_expr(self) -> Any:
+        """The progress variable ``σ(q)`` as a sympy expression (parameters substituted)."""
+        return self._parsed[1]
+
+    def __getstate__(self) -> dict[str, Any]:
+        # without the sympy expressions (parsed again when first needed): a pickled copy
+        # loads without sympy
+        return {k: v for k, v in self.__dict__.items() if k != "_parsed"}
 
     def values(self, q: ArrayLike) -> FloatArray:
         return np.asarray(self._values(q), dtype=float)

@@ -15,18 +15,52 @@ No sympy is used at solve time.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 from numpy.typing import ArrayLike
 
 from ..errors import DynamicsError, ExpressionError
-from ..expressions import check_name, compile_function, parse_expression
 from .base import FloatArray, System
 
+if TYPE_CHECKING:
+    import sympy as sp
+
 __all__ = ["TensorSystem"]
+
+# derived from the definition and dropped when pickled (rebuilt from it on first use): a
+# pickled TensorSystem keeps its compiled functions and loads without sympy
+_SYMBOLIC = (
+    "_symbolic",
+    "christoffel_first_kind",
+    "inverse_metric",
+    "christoffel_second_kind",
+    "potential_gradient",
+    "_velocity_symbols",
+)
+_COMPILED = ("_mass_fn", "_velocity_fn", "_gravity_fn", "_christoffel1_fn")
+
+
+def _compile(name: str, args: Any, outputs: Any, shape: tuple[int, ...]) -> Any:
+    from ..expressions import compile_function
+
+    return compile_function(name, args, outputs, shape)
+
+
+@dataclass(frozen=True)
+class _Symbolic:
+    """The parsed definition: symbols and expressions (parameters substituted in ``metric``
+    and ``potential``)."""
+
+    symbols: tuple[sp.Symbol, ...]
+    parameter_symbols: dict[str, sp.Symbol]
+    namespace: dict[str, sp.Symbol]
+    metric_expr: sp.Matrix
+    potential_expr: sp.Expr
+    metric: sp.Matrix
+    potential: sp.Expr
 
 
 class TensorSystem(System):
@@ -44,6 +78,9 @@ class TensorSystem(System):
     parameters:
         Names and numeric values (or expressions of earlier parameters) used in the
         expressions, e.g. ``{"m": 1.0, "l": 1.0}``.
+
+    A TensorSystem pickles without its sympy expressions (they are parsed again from the
+    definition when first needed), so loading a pickled one does not import sympy.
     """
 
     def __init__(
@@ -53,7 +90,7 @@ class TensorSystem(System):
         potential: Any = 0,
         parameters: Mapping[str, Any] | None = None,
     ):
-        from ..expressions import evaluate_number
+        from ..expressions import check_name, evaluate_number
 
         if isinstance(coordinates, str) or not isinstance(coordinates, Sequence):
             raise ExpressionError("coordinates", "must be a list of names", coordinates)
@@ -63,18 +100,12 @@ class TensorSystem(System):
         if len(set(names)) != len(names):
             raise ExpressionError("coordinates", "has duplicate names", list(coordinates))
         super().__init__(names)
-        self.symbols: tuple[sp.Symbol, ...] = tuple(sp.Symbol(c, real=True) for c in names)
         self.parameters: dict[str, float] = {}
         for key, raw in (parameters or {}).items():
             name = check_name(key, f"parameters.{key}")
             if name in names:
                 raise ExpressionError(f"parameters.{key}", "has the name of a coordinate", key)
             self.parameters[name] = evaluate_number(raw, f"parameters.{key}", self.parameters)
-        self.parameter_symbols = {k: sp.Symbol(k, real=True) for k in self.parameters}
-        self.namespace: dict[str, sp.Symbol] = {
-            **dict(zip(names, self.symbols, strict=True)),
-            **self.parameter_symbols,
-        }
         n = len(names)
         if (
             isinstance(mass_matrix, str)
@@ -88,24 +119,82 @@ class TensorSystem(System):
             raise DynamicsError(
                 "mass_matrix", f"must be a {n}×{n} matrix (list of rows)", mass_matrix
             )
+        self._definition = ([list(row) for row in mass_matrix], potential)
+        _ = self._symbolic  # parse now: errors name their field at construction
+        self._check_symmetric()
+
+    # -- the parsed definition -------------------------------------------------------------
+    @cached_property
+    def _symbolic(self) -> _Symbolic:
+        import sympy as sp
+
+        from ..expressions import parse_expression
+
+        mass_matrix, potential = self._definition
+        symbols = tuple(sp.Symbol(c, real=True) for c in self.coordinates)
+        parameter_symbols = {k: sp.Symbol(k, real=True) for k in self.parameters}
+        namespace = {**dict(zip(self.coordinates, symbols, strict=True)), **parameter_symbols}
         rows = [
-            [
-                parse_expression(e, f"mass_matrix[{i}][{j}]", self.namespace)
-                for j, e in enumerate(row)
-            ]
+            [parse_expression(e, f"mass_matrix[{i}][{j}]", namespace) for j, e in enumerate(row)]
             for i, row in enumerate(mass_matrix)
         ]
-        self.metric_expr = sp.Matrix(rows)
-        self.potential_expr = parse_expression(potential, "potential", self.namespace)
-        subs = {self.parameter_symbols[k]: sp.Float(v, 17) for k, v in self.parameters.items()}
-        self._metric = self.metric_expr.xreplace(subs)
-        self._potential = self.potential_expr.xreplace(subs)
-        self._check_symmetric()
+        metric_expr = sp.Matrix(rows)
+        potential_expr = parse_expression(potential, "potential", namespace)
+        subs = {parameter_symbols[k]: sp.Float(v, 17) for k, v in self.parameters.items()}
+        return _Symbolic(
+            symbols,
+            parameter_symbols,
+            namespace,
+            metric_expr,
+            potential_expr,
+            metric_expr.xreplace(subs),
+            potential_expr.xreplace(subs),
+        )
+
+    @property
+    def symbols(self) -> tuple[sp.Symbol, ...]:
+        """The coordinates' sympy symbols (real)."""
+        return self._symbolic.symbols
+
+    @property
+    def parameter_symbols(self) -> dict[str, sp.Symbol]:
+        """The parameters' sympy symbols, by name."""
+        return self._symbolic.parameter_symbols
+
+    @property
+    def namespace(self) -> dict[str, sp.Symbol]:
+        """Every name the expressions may use (coordinates, parameters) → its symbol."""
+        return self._symbolic.namespace
+
+    @property
+    def metric_expr(self) -> sp.Matrix:
+        """The metric ``a_ij`` as given (parameters as symbols)."""
+        return self._symbolic.metric_expr
+
+    @property
+    def potential_expr(self) -> sp.Expr:
+        """The potential ``Π`` as given (parameters as symbols)."""
+        return self._symbolic.potential_expr
+
+    @property
+    def _metric(self) -> sp.Matrix:
+        return self._symbolic.metric
+
+    @property
+    def _potential(self) -> sp.Expr:
+        return self._symbolic.potential
+
+    def __getstate__(self) -> dict[str, Any]:
+        for name in _COMPILED:  # compiled now, so that the loaded copy needs no sympy
+            getattr(self, name)
+        return {k: v for k, v in self.__dict__.items() if k not in _SYMBOLIC}
 
     # -- symbolic derivations -------------------------------------------------------------
     @cached_property
     def christoffel_first_kind(self) -> sp.Array:
         """``Γ_{s,jk}`` as a sympy array indexed ``[s, j, k]`` (parameters substituted)."""
+        import sympy as sp
+
         q, a, n = self.symbols, self._metric, self.n
         out = [
             [
@@ -123,6 +212,8 @@ class TensorSystem(System):
     @cached_property
     def inverse_metric(self) -> sp.Matrix:
         """``a^ij``: the inverse mass matrix, symbolic (practical for small n only)."""
+        import sympy as sp
+
         det = self._metric.det()
         if sp.simplify(det) == 0:
             raise DynamicsError(
@@ -137,6 +228,8 @@ class TensorSystem(System):
         Symbolic and unsimplified; numerically toptrack uses :meth:`christoffel`, which solves
         with the mass matrix instead of inverting it symbolically.
         """
+        import sympy as sp
+
         g1, inv, n = self.christoffel_first_kind, self.inverse_metric, self.n
         out = [
             [[sum(inv[i, s] * g1[s, j, k] for s in range(n)) for k in range(n)] for j in range(n)]
@@ -147,34 +240,40 @@ class TensorSystem(System):
     @cached_property
     def potential_gradient(self) -> sp.Matrix:
         """``∂Π/∂q`` (parameters substituted)."""
+        import sympy as sp
+
         return sp.Matrix([sp.diff(self._potential, s) for s in self.symbols])
 
     # -- compiled numerics ----------------------------------------------------------------
     @cached_property
     def _velocity_symbols(self) -> tuple[sp.Symbol, ...]:
+        import sympy as sp
+
         return tuple(sp.Symbol(f"v{i}", real=True) for i in range(self.n))
 
     @cached_property
     def _mass_fn(self) -> Any:
-        return compile_function("mass_matrix", [self.symbols], list(self._metric), (self.n, self.n))
+        return _compile("mass_matrix", [self.symbols], list(self._metric), (self.n, self.n))
 
     @cached_property
     def _velocity_fn(self) -> Any:
+        import sympy as sp
+
         g1, v, n = self.christoffel_first_kind, self._velocity_symbols, self.n
         exprs = [
             sp.expand(sum(g1[s, j, k] * v[j] * v[k] for j in range(n) for k in range(n)))
             for s in range(n)
         ]
-        return compile_function("velocity_term", [self.symbols, v], exprs, (n,))
+        return _compile("velocity_term", [self.symbols, v], exprs, (n,))
 
     @cached_property
     def _gravity_fn(self) -> Any:
-        return compile_function("gravity", [self.symbols], list(self.potential_gradient), (self.n,))
+        return _compile("gravity", [self.symbols], list(self.potential_gradient), (self.n,))
 
     @cached_property
     def _christoffel1_fn(self) -> Any:
         n = self.n
-        return compile_function(
+        return _compile(
             "christoffel_first_kind",
             [self.symbols],
             list(self.christoffel_first_kind.reshape(n * n * n)),
