@@ -299,6 +299,37 @@ def test_a_cusp_where_the_path_is_flat_to_second_order() -> None:
     assert not _flat_side(projected, 0.5, -1, 0.1) and not _flat_side(projected, 0.5, 1, 0.1)
 
 
+def test_a_joint_that_creeps_1e_7_on_one_stretch() -> None:
+    """The same arm, its second joint held, the first through the waypoints 0, 1e-7, −1, −0.5,
+    0.2 (PCHIP): on the first stretch the whole motion is 1e-7 rad, so s̈ and ṡ² are ~1e7
+    times their size elsewhere, and an absolute error of the rows' interpolants of 1e-14 of
+    their size elsewhere made the torque miss its bound by 1.4e-7 relative: verification
+    failed.  The interpolants' error scale for a, b, d (e, e′) is now the stretch's own
+    (ChebyshevLimits): the motion passes verification (5e-13).  Reference: the fine grid
+    (1.6958112 ± 4e-8 s); toptrack is 1.6e-6 above it (it rests 0.0064 of the path before
+    the reversal at s = 0.25, as the approximations' message says), not below.  Backwards
+    the same time (the time-reversed motion meets the same symmetric bounds; the fine grid
+    cannot start there: its first nodes have no upper bound on ṡ²)."""
+    from models import random_arm
+
+    system, lim = random_arm(2, 3)
+    wp = np.zeros((5, 2))
+    wp[:, 0] = [0.0, 1e-7, -1.0, -0.5, 0.2]
+    wp[:, 1] = 0.3
+    torque = lim["torque"]
+    path = SplinePath(wp, interpolation="pchip")
+    value, err = extrapolated_time(_torque_rows(system, path), -torque, torque, 0.0, 1.0)
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(torque)]))
+    assert sol.status == "optimal", sol.message
+    for kind, viol in sol.checks.relative_violations.items():
+        assert viol < 1e-9, kind
+    assert value - 3 * err <= sol.duration <= value * (1 + 1e-5)
+    back = SplinePath(wp[::-1].copy(), interpolation="pchip")
+    reverse = toptrack.solve(toptrack.Problem(system, back, [ForceLimit(torque)]))
+    assert reverse.status == "optimal", reverse.message
+    assert reverse.duration == pytest.approx(sol.duration, rel=1e-10)
+
+
 def test_a_joint_that_turns_back_twice_within_2e_4_of_the_path() -> None:
     """A random 2-DOF arm, its second joint held, along q₁ = 1e-3 u² + 4 u³ (u = s − ½):
     q′₁ vanishes at s = ½ and 1.7e-4 before it, where the MVC is steep.  The switch-point

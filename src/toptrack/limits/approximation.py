@@ -89,9 +89,13 @@ class ChebyshevLimits(ProjectedLimits):
         edges = np.concatenate([[s0], inner, [s1]])
         self.tol, self.max_degree = tol, max_degree
         # each column's error scale: its own size, but at least 1e-3 of the largest column of
-        # the same field and kind of limit (same units) over the whole path, plus round-off of
-        # that — a column that is round-off everywhere (a joint that does not move) must not
-        # block convergence
+        # the same field and kind of limit (same units), plus round-off of that — a column
+        # that is round-off everywhere (a joint that does not move) must not block
+        # convergence.  "Largest" is over the whole path for c (an error of c is one of the
+        # limited quantity itself) and q′, but over the stretch for the coefficients of s̈,
+        # ṡ², ṡ (a, b, d; e, e′): where the whole motion is small (a joint that creeps 1e-7
+        # on one stretch), s̈ and ṡ² are large in inverse proportion, and so is the effect of
+        # an absolute error of their coefficients.
         co, dq = exact.evaluate_with_tangent(np.linspace(s0, s1, 65)[1:-1])
         probe = np.abs(np.concatenate([self._columns(co), dq], axis=1))
         with np.errstate(invalid="ignore"):
@@ -103,9 +107,11 @@ class ChebyshevLimits(ProjectedLimits):
         group_size = {g: 0.0 for g in groups}
         for g, v in zip(groups, size, strict=True):
             group_size[g] = max(group_size[g], float(v))
-        big = np.array([group_size[g] for g in groups])
-        self._floor = 1e-3 * big
-        self._noise = 64 * np.finfo(float).eps * big
+        self._big = np.array([group_size[g] for g in groups])
+        index = {g: i for i, g in enumerate(dict.fromkeys(groups))}
+        self._group = np.array([index[g] for g in groups])
+        self._groups = len(index)
+        self._local = np.array([g[0] in ("a", "b", "d", "e", "ed") for g in groups])
         self.stretches: list[_Stretch] = []
         for lo, hi in itertools.pairwise(edges):
             self._fit(float(lo), float(hi), max_splits)
@@ -132,11 +138,16 @@ class ChebyshevLimits(ProjectedLimits):
                 self.stretches.append(_Stretch(lo, hi, None))
                 return
             coef = _cheb_coefficients(values)
-            scale = np.maximum(np.max(np.abs(values), axis=0), self._floor)
+            own = np.max(np.abs(values), axis=0)
+            here = np.zeros(self._groups)  # the largest column of each group here
+            np.maximum.at(here, self._group, own)
+            big = np.where(self._local, here[self._group], self._big)
+            scale = np.maximum(own, 1e-3 * big)
+            bound = self.tol * scale + 64 * np.finfo(float).eps * big
             tail = np.max(np.abs(coef[-4:]), axis=0)
-            if np.all(tail <= self.tol * scale + self._noise):
+            if np.all(tail <= bound):
                 # drop the trailing round-off coefficients
-                size = np.abs(coef) > 1e-2 * (self.tol * scale + self._noise)
+                size = np.abs(coef) > 1e-2 * bound
                 keep = int(np.max(np.nonzero(np.any(size, axis=1))[0], initial=0)) + 1
                 self.stretches.append(_Stretch(lo, hi, coef[:keep].copy()))
                 return
