@@ -142,3 +142,34 @@ def test_chebyshev_coefficients_are_the_type_two_dct(n: int) -> None:
     assert np.max(np.abs(_chebyshev_sum(coef, _cheb_points(n)) - v)) <= 1e-13 * n
     # one column given as a vector: the same numbers, as a vector
     np.testing.assert_array_equal(_cheb_coefficients(v[:, 0]), coef[:, 0])
+
+
+def test_a_result_that_fails_with_the_interpolants_is_solved_again_directly() -> None:
+    """PCHIP through 0, 1, 1 + 1e-4, 1, 0 (a random 2-DOF arm, second joint held): beside the
+    near-duplicate waypoint q′ falls to ~1e-4 of its size within a stretch, s̈ and ṡ² grow
+    in inverse proportion, and the interpolants' error (round-off of the stretch's scale)
+    makes the planned torque miss its bound by ~3e-8 relative on the dense resampling.
+    ``solve`` then solves again with the dynamics evaluated directly, which passes (~5e-12),
+    and says so in ``options["retry"]`` and the summary.  Expected: the result of
+    ``approximate=False`` (bitwise), and the verification — independent of both."""
+    from models import random_arm
+
+    system, lim = random_arm(2, 3)
+    wp = np.zeros((5, 2))
+    wp[:, 0] = [0.0, 1.0, 1.0 + 1e-4, 1.0, 0.0]
+    wp[:, 1] = 0.3
+    problem = toptrack.Problem(
+        system, SplinePath(wp, interpolation="pchip"), [ForceLimit(lim["torque"])]
+    )
+    fast = toptrack.solve(problem, verify=False)
+    assert fast.status == "optimal"
+    assert fast.verify(simulation=False).failures  # the interpolated result alone fails
+    sol = toptrack.solve(problem, simulate=False)
+    assert sol.status == "optimal", sol.message
+    assert max(sol.checks.relative_violations.values()) < 1e-9
+    assert "solved again evaluating the dynamics directly" in sol.options["retry"]
+    assert "force limit violated" in sol.options["retry"]
+    assert "note: solved again" in sol.summary()
+    direct = toptrack.solve(problem, approximate=False, verify=False)
+    assert sol.duration == direct.duration
+    assert "retry" not in direct.options

@@ -52,7 +52,10 @@ def solve(
     approximate:
         Let the solver evaluate the rows' coefficients from Chebyshev interpolants on each
         smooth stretch of the path, converged to round-off (:mod:`toptrack.limits.approximation`;
-        the verification never uses them); ``False`` evaluates the dynamics directly.
+        the verification never uses them); ``False`` evaluates the dynamics directly.  A
+        result that fails with them (status ``"failed"``, its verification included) is
+        solved again evaluating the dynamics directly; ``solution.options["retry"]`` then says
+        so and why (``solve_time`` counts both).
     jit:
         ``"on"`` (default): the compiled inner loop (numba; ~0.5 s to load once per process,
         then 3–20× faster); ``"off"``: the numpy path; ``"auto"``: the numpy path unless the
@@ -79,20 +82,37 @@ def solve(
         raise InputError("points_per_step", "must be a positive integer", points_per_step)
     if jit not in JIT_MODES:
         raise InputError("jit", f"must be one of {', '.join(JIT_MODES)}", jit)
-    start = time.perf_counter()
     # "auto" is "off" where nothing could be compiled: no numba, or DOP853's stepping
     auto = jit == "auto" and method == "verner98" and could_compile()
-    try:
-        with implementation(jit == "on", AUTO_STEP_BUDGET if auto else None) as usage:
-            result = _solve_pieces(problem, rtol, method, approximate)
-    except BudgetExceeded:  # (jit="auto") a longer problem: start again, compiled
-        with implementation() as usage:
-            result = _solve_pieces(problem, rtol, method, approximate)
-    elapsed = time.perf_counter() - start
-    options: dict[str, Any] = {"rtol": rtol, "method": method, "implementation": usage.name}
-    solution = Solution(problem, result, options, elapsed)
-    if verify and solution.status == "optimal":
-        solution.verify(points_per_step=points_per_step, simulation=simulate)
+
+    def attempt(interpolated: bool) -> Solution:
+        start = time.perf_counter()
+        try:
+            with implementation(jit == "on", AUTO_STEP_BUDGET if auto else None) as usage:
+                result = _solve_pieces(problem, rtol, method, interpolated)
+        except BudgetExceeded:  # (jit="auto") a longer problem: start again, compiled
+            with implementation() as usage:
+                result = _solve_pieces(problem, rtol, method, interpolated)
+        elapsed = time.perf_counter() - start
+        options: dict[str, Any] = {"rtol": rtol, "method": method, "implementation": usage.name}
+        solution = Solution(problem, result, options, elapsed)
+        if verify and solution.status == "optimal":
+            solution.verify(points_per_step=points_per_step, simulation=simulate)
+        return solution
+
+    solution = attempt(approximate)
+    if approximate and solution.status == "failed":
+        # The interpolated rows are an approximation, converged to round-off of each
+        # stretch's scale; where the motion's scale varies by orders of magnitude within a
+        # stretch (a joint nearly at rest beside a waypoint, s̈ and ṡ² ~1/q′), that is not
+        # enough.  The direct evaluation is the reference: solve again with it.
+        first = solution
+        solution = attempt(False)
+        solution.solve_time += first.solve_time
+        solution.options["retry"] = (
+            "solved again evaluating the dynamics directly (approximate=False); with the "
+            f"rows' interpolants: {first.message}"
+        )
     return solution
 
 

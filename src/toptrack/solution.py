@@ -199,6 +199,8 @@ class Solution:
             lines.append(f"minimum time t1 = {self.duration:.10f} s")
         if self.message and self.status != "optimal":
             lines.append(f"reason: {self.message}")
+        if "retry" in self.options:
+            lines.append(f"note: {self.options['retry']}")
         if self.location is not None:
             lines.append(f"where: {self.problem.path.progress_name} = {self.location:.10g}")
         for e in self.events:
