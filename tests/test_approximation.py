@@ -173,3 +173,35 @@ def test_a_result_that_fails_with_the_interpolants_is_solved_again_directly() ->
     direct = toptrack.solve(problem, approximate=False, verify=False)
     assert sol.duration == direct.duration
     assert "retry" not in direct.options
+
+
+def test_round_off_of_the_dynamics_does_not_block_convergence() -> None:
+    """UR5, PCHIP, a waypoint 1e-5 from the one before it: on the stretch between the two
+    the rows are ~1e-5 of their size elsewhere, while their round-off (inverse dynamics
+    differenced against gravity) stays on the path's scale, so the stretch's own scale
+    cannot be reached.  A column whose tail stops falling as the degree doubles is accepted
+    at the path's scale (what the direct evaluation has too): every stretch converges, and
+    the solve passes verification without a retry.  (With the stretch's scale alone: 67
+    fits, two stretches evaluated directly, 2 s instead of 0.07 s.)"""
+    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot("ur5")
+    home, acc = ROBOTS["ur5"]
+    wp0 = random_waypoints(system, home, 0)
+    nudge = 1e-5 * np.random.default_rng(0).standard_normal(wp0.shape[1])
+    wp = np.insert(wp0, 2, wp0[1] + nudge, axis=0)
+    path = SplinePath(wp, coordinates=system.coordinates, interpolation="pchip")
+    limits = [
+        ForceLimit(system.effort_limits),
+        VelocityLimit(system.velocity_limits),
+        AccelerationLimit(acc),
+    ]
+    fitted = ChebyshevLimits(ProjectedLimits(system, path, limits))  # type: ignore[arg-type]
+    assert all(st.coef is not None for st in fitted.stretches)
+    assert len(fitted.stretches) == len(wp) - 1  # no bisection either
+    sol = toptrack.solve(toptrack.Problem(system, path, limits), simulate=False)  # type: ignore[arg-type]
+    assert sol.status == "optimal", sol.message
+    assert "retry" not in sol.options
+    assert max(sol.checks.relative_violations.values()) < 1e-9

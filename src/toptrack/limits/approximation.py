@@ -126,6 +126,8 @@ class ChebyshevLimits(ProjectedLimits):
 
     def _fit(self, lo: float, hi: float, splits: int) -> None:
         n = 32
+        eps64 = 64 * np.finfo(float).eps
+        previous: FloatArray | None = None  # the tails at half the degree
         while True:
             x = _cheb_points(n)
             s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
@@ -142,10 +144,18 @@ class ChebyshevLimits(ProjectedLimits):
             here = np.zeros(self._groups)  # the largest column of each group here
             np.maximum.at(here, self._group, own)
             big = np.where(self._local, here[self._group], self._big)
-            scale = np.maximum(own, 1e-3 * big)
-            bound = self.tol * scale + 64 * np.finfo(float).eps * big
+            strict = self.tol * np.maximum(own, 1e-3 * big) + eps64 * big
+            path_scale = self.tol * np.maximum(own, 1e-3 * self._big) + eps64 * self._big
             tail = np.max(np.abs(coef[-4:]), axis=0)
-            if np.all(tail <= bound):
+            # a column is converged at the stretch's scale, or at the path's where its tail
+            # stopped falling as the degree doubled: that is round-off of its evaluation,
+            # which the direct evaluation has as well (inverse dynamics differenced against
+            # gravity puts it on the path's scale)
+            ok = tail <= strict
+            if previous is not None:
+                ok |= (tail <= path_scale) & (4 * tail >= previous)
+            if np.all(ok):
+                bound = np.where(tail <= strict, strict, path_scale)
                 # drop the trailing round-off coefficients
                 size = np.abs(coef) > 1e-2 * bound
                 keep = int(np.max(np.nonzero(np.any(size, axis=1))[0], initial=0)) + 1
@@ -153,6 +163,7 @@ class ChebyshevLimits(ProjectedLimits):
                 return
             if 2 * n > self.max_degree:
                 break
+            previous = tail
             n *= 2
         if splits > 0:
             mid = 0.5 * (lo + hi)
