@@ -579,3 +579,51 @@ def test_a_forward_curve_stops_where_it_meets_a_backward_one(
     assert fast.end == slow.end == "met"
     assert a < fast.end_y[0] < b
     np.testing.assert_allclose(fast.end_y, slow.end_y, rtol=1e-9)
+
+
+def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``rows.acceleration_bounds`` at a single state goes to ``kernel.bounds_one``; on random
+    rows with zeros of a (static rows), NaN coefficients, infinite bounds and ṡ = ∞, every
+    field — bounds, their rows and sides, the static row and its violation — equals the
+    numpy computation exactly (ties and NaN resolved to the same first index)."""
+    rng = np.random.default_rng(1)
+
+    def column(m: int) -> np.ndarray:
+        x = rng.normal(size=(1, m))
+        r = rng.random(size=(1, m))
+        x[r < 0.15] = 0.0
+        x[(r > 0.15) & (r < 0.2)] = np.nan
+        return x
+
+    fields = (
+        "upper",
+        "upper_row",
+        "upper_side",
+        "lower",
+        "lower_row",
+        "lower_side",
+        "static_violation",
+        "static_row",
+    )
+    for trial in range(600):
+        m = int(rng.integers(1, 6))
+        a, b, c, d = column(m), column(m), column(m), column(m)
+        if trial % 7 == 0:
+            a[:] = 0.0
+        hi, lo = np.abs(rng.normal(size=(1, m))), -np.abs(rng.normal(size=(1, m)))
+        hi[rng.random((1, m)) < 0.2] = np.inf
+        lo[rng.random((1, m)) < 0.2] = -np.inf
+        none = np.zeros((1, 0))
+        co = Coefficients(a, b, c, d, lo, hi, none, none, none, none)
+        v = np.array([rng.choice([0.0, 1.3, np.inf, 0.5])])
+        monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
+        fast = rows.acceleration_bounds(co, v)
+        monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
+        with np.errstate(all="ignore"):
+            slow = rows.acceleration_bounds(co, v)
+        for f in fields:
+            x, y = getattr(fast, f), getattr(slow, f)
+            assert x.dtype.kind == y.dtype.kind, (trial, f)
+            assert np.array_equal(x, y, equal_nan=True), (trial, f, x, y)

@@ -19,6 +19,7 @@ these interpolants (it recomputes every limit from the motion, :mod:`toptrack.ve
 from __future__ import annotations
 
 import itertools
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,6 +31,10 @@ __all__ = ["ChebyshevLimits"]
 FloatArray = NDArray[np.float64]
 _FIELDS2 = ("a", "b", "c", "d")
 _FIELDS1 = ("e", "ed")
+_COMPILED_POINTS = 32
+"""Up to this many points, the rows are evaluated by the solver's compiled kernel once it
+exists (:func:`toptrack.solver.kernel.points_every_column`); beyond, numpy's matrix
+product is as fast."""
 
 
 def _cheb_points(n: int) -> FloatArray:
@@ -176,8 +181,22 @@ class ChebyshevLimits(ProjectedLimits):
     def _interpolate(self, s: ArrayLike, *, tangent: bool) -> FloatArray:
         """The row columns (``tangent=False``) or the q′ columns at ``s``."""
         ss = np.atleast_1d(np.asarray(s, dtype=float))
-        cols = slice(self.n_rows, None) if tangent else slice(0, self.n_rows)
         count = ss.size
+        if not tangent and 0 < count <= _COMPILED_POINTS:
+            kernel = self.__dict__.get("_kernel")  # (made by the solver, when it compiles)
+            if kernel is not None and kernel is not False:
+                edges = self._edges
+                if edges[0] <= ss.min() and ss.max() <= edges[-1]:  # (False for NaN)
+                    from ..solver.jit import jit_enabled
+
+                    if jit_enabled():
+                        from ..solver.kernel import points_every_column
+
+                        out = np.empty((count, self.n_rows))
+                        compiled: Any = points_every_column
+                        compiled(kernel.edges, kernel.coef, kernel.ndeg, ss, out)
+                        return out
+        cols = slice(self.n_rows, None) if tangent else slice(0, self.n_rows)
         idx = np.searchsorted(self._edges, ss, side="right") - 1
         # the last stretch includes s_end; outside the path (or NaN): direct evaluation
         last = len(self.stretches) - 1

@@ -223,6 +223,7 @@ class Curve:
     label: str = ""
     _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
     _pack: tuple[FloatArray, FloatArray, FloatArray] | bool | None = field(default=None, repr=False)
+    _fast: Any = field(default=None, repr=False)
 
     def steps(self) -> list[Step]:
         return [st for p in self.pieces for st in p.steps]
@@ -253,6 +254,16 @@ class Curve:
         """Times, velocities and step indices where the curve passes ``s`` (``nan``/-1 where
         it does not reach).  Inverts ``s(t)`` on the step's continuous extension by
         safeguarded Newton iterations (``ds/dt = ṡ``); ``s`` is monotone along a curve."""
+        fast = self._fast if self._fast is not None else self._make_fast()
+        if fast is not False:  # (all of it compiled: the cached arrays, one call)
+            compiled, keys_c, increasing_c, slack_c, packed_c = fast
+            sigma = np.asarray(s, dtype=float) - self.origin
+            flat = np.ascontiguousarray(sigma.reshape(-1))
+            t_c, v_c = np.empty(flat.size), np.empty(flat.size)
+            i_c = np.empty(flat.size, dtype=np.int64)
+            compiled(keys_c, increasing_c, slack_c, *packed_c, flat, t_c, v_c, i_c)
+            shape = sigma.shape if sigma.ndim else (1,)
+            return t_c.reshape(shape), v_c.reshape(shape), i_c.reshape(shape)
         sigma = np.atleast_1d(np.asarray(s, dtype=float)) - self.origin
         steps, bounds = self._lookup()
         if not steps:
@@ -265,17 +276,6 @@ class Curve:
         keys = bounds if increasing else bounds[::-1]
         # the curve's ends are located events: accept queries within round-off of them
         slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
-        packed = self._packed()
-        if packed is not None:  # (all of it compiled)
-            from .kernel import curve_locate
-
-            flat = np.ascontiguousarray(sigma.ravel())
-            t_c, v_c = np.empty(flat.size), np.empty(flat.size)
-            i_c = np.empty(flat.size, dtype=np.int64)
-            compiled: Any = curve_locate
-            keys_c = np.ascontiguousarray(keys)
-            compiled(keys_c, int(increasing), slack, *packed, flat, t_c, v_c, i_c)
-            return t_c.reshape(sigma.shape), v_c.reshape(sigma.shape), i_c.reshape(sigma.shape)
         t_out = np.full(sigma.shape, np.nan)
         v_out = np.full(sigma.shape, np.nan)
         i_out = np.full(sigma.shape, -1, dtype=np.int64)
@@ -291,6 +291,21 @@ class Curve:
             t_out[mask], v_out[mask] = _invert(steps[int(i)], sigma[mask])
             i_out[mask] = i
         return t_out, v_out, i_out
+
+    def _make_fast(self) -> Any:
+        """What :meth:`locate` passes to the compiled inversion (cached), or ``False``."""
+        steps, bounds = self._lookup()
+        packed = self._packed() if steps else None
+        if packed is None:
+            self._fast = False
+            return False
+        from .kernel import curve_locate
+
+        increasing = bounds[-1] >= bounds[0]
+        keys = bounds if increasing else bounds[::-1]
+        slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+        self._fast = (curve_locate, np.ascontiguousarray(keys), int(increasing), slack, packed)
+        return self._fast
 
     def _packed(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
         """Every step's continuous-extension anchors, starts and sizes as arrays for the
@@ -398,6 +413,14 @@ def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
     sa, sb = float(step.y0[0]), float(step.y1[0])
     if sa == sb:
         return np.full(targets.shape, step.t0), np.full(targets.shape, step.y0[1])
+    if isinstance(step, ConstantStep):  # in closed form: ṡ² = ṡ₀² + 2 u σ, τ = 2σ/(ṡ₀ + ṡ)
+        rise = targets - sa
+        v = np.sqrt(np.maximum(step.sd0 * step.sd0 + 2.0 * step.sdd * rise, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.where(step.sd0 + v > 0, 2.0 * rise / (step.sd0 + v), 0.0)
+        t = np.where(targets == sa, step.t0, np.where(targets == sb, step.t1, step.t0 + tau))
+        v = np.where(targets == sa, step.y0[1], np.where(targets == sb, step.y1[1], v))
+        return t, v
     # bracket [t_low, t_high]: σ(t_low) <= target <= σ(t_high)
     t_low = np.full(targets.shape, step.t0 if sa < sb else step.t1)
     t_high = np.full(targets.shape, step.t1 if sa < sb else step.t0)
@@ -424,7 +447,7 @@ def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
     return t, v
 
 
-@dataclass
+@dataclass(frozen=True)
 class _EventSpec:
     kind: str  # "row", "vrow", "stall", "path_end", "meet", "breakpoint"
     row: int = -1
@@ -450,6 +473,26 @@ class _Events:
         self.s_limit = s_limit
         self.meet = meet
         active = rhs.active
+        # the rows' events depend on the active row only: made once per limits and row
+        cache = limits.__dict__.setdefault("_row_events", {})
+        key = (active.order, active.row)
+        if key not in cache:
+            cache[key] = self._row_specs(limits, active)
+        row_specs, self.rows, self.sides, self.vrows, self.vsides, self.row_codes = cache[key]
+        specs = list(row_specs)
+        specs.append(_EventSpec("stall"))
+        specs.append(_EventSpec("path_end"))
+        if meet is not None:
+            specs.append(_EventSpec("meet"))
+        if breakpoint is not None:
+            specs.append(_EventSpec("breakpoint", value=breakpoint))
+        self.specs = specs
+
+    @staticmethod
+    def _row_specs(limits: ProjectedLimits, active: Active) -> tuple[Any, ...]:
+        """The events of every row but the active one: specs, their rows and sides as
+        arrays (second-order, then first-order rows), and the rows and sides of all of them
+        for the compiled scan."""
         specs: list[_EventSpec] = []
         for k in range(limits.m):
             if active.order == 2 and k == active.row:
@@ -465,19 +508,21 @@ class _Events:
                 specs.append(_EventSpec("vrow", j, 1))
             if math.isfinite(limits.elo[j]):
                 specs.append(_EventSpec("vrow", j, -1))
-        specs.append(_EventSpec("stall"))
-        specs.append(_EventSpec("path_end"))
-        if meet is not None:
-            specs.append(_EventSpec("meet"))
-        if breakpoint is not None:
-            specs.append(_EventSpec("breakpoint", value=breakpoint))
-        self.specs = specs
         rows = [(sp.row, sp.side) for sp in specs if sp.kind == "row"]
         vrows = [(sp.row, sp.side) for sp in specs if sp.kind == "vrow"]
-        self.rows = np.array([r for r, _ in rows], dtype=int)
-        self.sides = np.array([sd for _, sd in rows], dtype=int)
-        self.vrows = np.array([r for r, _ in vrows], dtype=int)
-        self.vsides = np.array([sd for _, sd in vrows], dtype=int)
+        both = (
+            np.array([sp.kind == "vrow" for sp in specs], dtype=bool),
+            np.array([sp.row for sp in specs], dtype=np.int64),
+            np.array([sp.side for sp in specs], dtype=np.int64),
+        )
+        return (
+            tuple(specs),
+            np.array([r for r, _ in rows], dtype=int),
+            np.array([sd for _, sd in rows], dtype=int),
+            np.array([r for r, _ in vrows], dtype=int),
+            np.array([sd for _, sd in vrows], dtype=int),
+            both,
+        )
 
     def values(self, y: FloatArray) -> FloatArray:
         """Event functions at states ``y`` (``(2, N)``) → ``(E, N)``; an event is ``≤ 0``."""
@@ -882,9 +927,23 @@ class _KernelStepper(_PieceStepper):
             "path_end": KIND_PATH_END,
             "breakpoint": KIND_BREAKPOINT,
         }
-        own = [i for i, sp in enumerate(ev.specs) if sp.kind != "meet"]
-        self.index = np.array(own, dtype=np.int64)
-        specs = [ev.specs[i] for i in own]
+        # the rows' events (cached arrays), then the few others but the crossing of curves
+        is_v, row_rows, row_sides = ev.row_codes
+        n_rows = row_rows.size
+        own = [i for i in range(n_rows, len(ev.specs)) if ev.specs[i].kind != "meet"]
+        self.index = np.concatenate(
+            [np.arange(n_rows, dtype=np.int64), np.array(own, dtype=np.int64)]
+        )
+        tail = [ev.specs[i] for i in own]
+        kinds = np.concatenate(
+            [
+                np.where(is_v, KIND_VROW, KIND_ROW).astype(np.int64),
+                np.array([codes[sp.kind] for sp in tail], dtype=np.int64),
+            ]
+        )
+        rows = np.concatenate([row_rows, np.array([sp.row for sp in tail], dtype=np.int64)])
+        sides = np.concatenate([row_sides, np.array([sp.side for sp in tail], dtype=np.int64)])
+        values = np.concatenate([np.full(n_rows, math.nan), [sp.value for sp in tail]])
         active = rhs.active
         self.rhs = rhs
         self.piece = KernelPiece(
@@ -894,10 +953,10 @@ class _KernelStepper(_PieceStepper):
             active.order,
             rhs.origin,
             rhs.window,
-            np.array([codes[sp.kind] for sp in specs], dtype=np.int64),
-            np.array([sp.row for sp in specs], dtype=np.int64),
-            np.array([sp.side for sp in specs], dtype=np.int64),
-            np.array([sp.value for sp in specs], dtype=float),
+            kinds,
+            rows,
+            sides,
+            values,
             direction,
             s_limit,
             rtol,

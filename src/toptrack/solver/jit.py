@@ -95,9 +95,15 @@ def jit_enabled() -> bool:
     usage = _STATE.get()
     if (usage is not None and not usage.compiled) or _disabled_by_environment():
         return False
-    from . import kernel
+    have = _HAVE_NUMBA.get("kernel")
+    if have is None:  # (imported once: the import statement costs µs a call)
+        from . import kernel
 
-    return kernel.HAVE_NUMBA
+        have = _HAVE_NUMBA["kernel"] = bool(kernel.HAVE_NUMBA)
+    return have
+
+
+_HAVE_NUMBA: dict[str, bool] = {}
 
 
 def could_compile() -> bool:

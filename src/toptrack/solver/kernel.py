@@ -264,6 +264,17 @@ def all_columns(
 
 
 @_jit
+def points_every_column(
+    edges: FloatArray, coef: FloatArray, ndeg: IntArray, s: FloatArray, out: FloatArray
+) -> None:
+    """:func:`every_column` at each of the points ``s`` (into the rows of ``out``): the
+    interpolated rows at a few points for the Python side (``ChebyshevLimits.evaluate``),
+    ~30× cheaper than numpy there and bitwise the values the event scan sees."""
+    for i in range(s.size):
+        every_column(edges, coef, ndeg, s[i], out[i])
+
+
+@_jit
 def some_columns(
     edges: FloatArray,
     coef: FloatArray,
@@ -1640,6 +1651,66 @@ def admissible_bounds(
 
 
 @_jit
+def bounds_one(rows: FloatArray, m: int, v: float, out_f: FloatArray, out_i: IntArray) -> None:
+    """``rows.acceleration_bounds`` at one state, compiled: ``rows`` holds a, b, c, d, lo, hi
+    (``m`` each); ``out_f = (upper, lower, static_violation)``, ``out_i = (upper_row,
+    upper_side, lower_row, lower_side, static_row)`` — the same arithmetic, and the same
+    first index on ties (and at NaN, for the static row) as numpy's argmin and argmax."""
+    best_u = inf
+    best_l = -inf
+    iu = 0
+    il = 0
+    worst = -inf
+    srow = 0
+    seen_nan = False
+    for k in range(2 * m):
+        i = k % m
+        a = rows[i]
+        rest = rows[m + i] * v * v + rows[3 * m + i] * v + rows[2 * m + i]
+        bound = rows[5 * m + i] if k < m else rows[4 * m + i]
+        cand = (bound - rest) / a
+        # (k < m: the upper bound's candidate; an upper limit on s̈ where a > 0)
+        if k < m:
+            up = cand if a > 0.0 else inf
+            low = cand if a < 0.0 else -inf
+        else:
+            up = cand if a < 0.0 else inf
+            low = cand if a > 0.0 else -inf
+        if math.isnan(up):
+            up = inf
+        if math.isnan(low):
+            low = -inf
+        if k == 0 or up < best_u:
+            best_u = up
+            iu = k
+        if k == 0 or low > best_l:
+            best_l = low
+            il = k
+        if k < m and not seen_nan:
+            if a == 0.0:
+                x = rest - rows[5 * m + i]
+                y = rows[4 * m + i] - rest
+                viol = nan if (math.isnan(x) or math.isnan(y)) else max(x, y)
+            else:
+                viol = -inf
+            if math.isnan(viol):
+                seen_nan = True
+                worst = viol
+                srow = i
+            elif i == 0 or viol > worst:
+                worst = viol
+                srow = i
+    out_f[0] = best_u
+    out_f[1] = best_l
+    out_f[2] = worst if math.isnan(worst) else max(worst, 0.0)
+    out_i[0] = iu % m
+    out_i[1] = 1 if iu < m else -1
+    out_i[2] = il % m
+    out_i[3] = 1 if il < m else -1
+    out_i[4] = srow
+
+
+@_jit
 def tangent_values(
     edges: FloatArray,
     coef: FloatArray,
@@ -1756,31 +1827,35 @@ def bisect_key(
     b: float,
 ) -> float:
     """Where :func:`profile_key` first changes between ``a`` and ``b`` (whose keys differ),
-    to round-off: ``switch_points._bisect`` compiled — each pass evaluates the key at the 31
-    interior points of ``numpy.linspace(a, b, 33)`` and keeps the interval where it first
-    differs from ``a``'s (where the key flickers, as beside a cusp, the first change is the
-    one kept, as there)."""
+    to round-off: the first pass evaluates the key at the 31 interior points of
+    ``numpy.linspace(a, b, 33)`` in order and keeps the interval where it first differs
+    from ``a``'s (where the key flickers, as beside a cusp, the first change is the one
+    kept, as in ``switch_points._bisect``); inside that interval plain bisection, one
+    evaluation a bit (the 31-point passes of the numpy path cost ~3 a bit one by one)."""
     key_a = profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, a)
-    for _ in range(80):
-        step = (b - a) / 32.0
-        prev = a
-        found = False
-        any_inside = False
-        for i in range(1, 32):
-            x = i * step + a
-            if not (a < x < b) or x == prev:  # (numpy.unique of the points inside)
-                continue
-            any_inside = True
-            if profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, x) != key_a:
-                b = x
-                a = prev
-                found = True
-                break
-            prev = x
-        if not any_inside:
-            break
-        if not found:
+    step = (b - a) / 32.0
+    prev = a
+    found = False
+    for i in range(1, 32):
+        x = i * step + a
+        if not (a < x < b) or x == prev:  # (numpy.unique of the points inside)
+            continue
+        if profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, x) != key_a:
+            b = x
             a = prev
+            found = True
+            break
+        prev = x
+    if not found:
+        a = prev
+    for _ in range(200):
+        mid = 0.5 * (a + b)
+        if not (a < mid < b):
+            break
+        if profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, mid) != key_a:
+            b = mid
+        else:
+            a = mid
     return 0.5 * (a + b)
 
 

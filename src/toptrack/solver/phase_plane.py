@@ -331,7 +331,7 @@ def solve_phase_plane(
     result = PhasePlaneResult("failed", "")
     early: list[Curve] = []  # forward curves of singular points and cusps (kept)
     for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
-        found = find_switch_points(limits, s_start, s_end, extra=extra, cusps=cusps)
+        found = find_switch_points(limits, s_start, s_end, extra=extra, cusps=cusps, known=prof)
         new = [
             p
             for p in found
@@ -367,17 +367,16 @@ def solve_phase_plane(
                 bridges.append(bridge_curve(limits, sa, va, p.s, p.sd, "cusp (arriving)"))
             elif p.kind == "cusp" and p.side > 0 and vb > 0:
                 bridges.append(bridge_curve(limits, p.s, p.sd, sb, vb, "cusp (leaving)"))
+        so_far = CurveSet(backward)  # (one packing of the backward curves for all of these)
         early += [
-            curve([sb, vb], MAX, f"{p.kind} switch point", CurveSet(backward))
+            curve([sb, vb], MAX, f"{p.kind} switch point", so_far)
             for p in structural
             if p.side >= 0 or p.kind == "singular"
             for sb, vb in [start_states(p)[1]]
         ]
         if _attempt == 0:
             early += [
-                curve(
-                    [x + gaps[(x, side)], 0.0], MAX, "cusp (leaving, to rest)", CurveSet(backward)
-                )
+                curve([x + gaps[(x, side)], 0.0], MAX, "cusp (leaving, to rest)", so_far)
                 for x, side in rest_sides
                 if side > 0
             ]

@@ -54,6 +54,8 @@ class Bounds:
 def acceleration_bounds(co: Coefficients, sd: ArrayLike) -> Bounds:
     """The ``2m`` candidates ``s̈ = (B − b ṡ² − d ṡ − c)/a`` compared at each state."""
     v = np.asarray(sd, dtype=float)[:, None]
+    if v.shape[0] == 1 and co.a.shape == (1, co.a.shape[1]) and co.a.shape[1] and _compiled():
+        return _bounds_one(co, float(v[0, 0]))
     rest = co.b * v * v + co.d * v + co.c
     with np.errstate(divide="ignore", invalid="ignore"):
         from_hi = (co.hi - rest) / co.a
@@ -99,6 +101,35 @@ def acceleration_bounds(co: Coefficients, sd: ArrayLike) -> Bounds:
         lower_side=np.where(il < m, 1, -1),
         static_violation=np.maximum(viol[idx, srow], 0.0),
         static_row=srow,
+    )
+
+
+def _compiled() -> bool:
+    from .jit import jit_enabled
+
+    return jit_enabled()
+
+
+def _bounds_one(co: Coefficients, v: float) -> Bounds:
+    """:func:`acceleration_bounds` at one state, by the compiled
+    :func:`toptrack.solver.kernel.bounds_one` (the same values, ~20× cheaper)."""
+    from .kernel import bounds_one
+
+    m = co.a.shape[1]
+    rows = np.concatenate((co.a[0], co.b[0], co.c[0], co.d[0], co.lo[0], co.hi[0]))
+    out_f = np.empty(3)
+    out_i = np.empty(5, dtype=np.int64)
+    compiled: Any = bounds_one
+    compiled(rows, m, v, out_f, out_i)
+    return Bounds(
+        upper=out_f[0:1],
+        upper_row=out_i[0:1],
+        upper_side=out_i[1:2],
+        lower=out_f[1:2],
+        lower_row=out_i[2:3],
+        lower_side=out_i[3:4],
+        static_violation=out_f[2:3],
+        static_row=out_i[4:5],
     )
 
 

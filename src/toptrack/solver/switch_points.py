@@ -95,6 +95,31 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
     return _Profile(s, mv.acceleration, mv.velocity, mv.pair, mv.velocity_row)
 
 
+def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | None) -> _Profile:
+    """:func:`boundary_profile` at ``s``, taking the points ``known`` has from it (the
+    profile is computed point by point, so the result is the same)."""
+    if known is None or known.s.size == 0 or s.size == 0:
+        return boundary_profile(limits, s)
+    idx = np.minimum(np.searchsorted(known.s, s), known.s.size - 1)
+    have = known.s[idx] == s
+    if not np.any(have):
+        return boundary_profile(limits, s)
+    fresh = boundary_profile(limits, s[~have]) if not np.all(have) else known
+    out = _Profile(
+        s,
+        np.empty(s.size),
+        np.empty(s.size),
+        np.empty((s.size, 2), dtype=np.int64),
+        np.empty(s.size, dtype=np.int64),
+    )
+    for name in ("mvc_acc", "vlc", "pair", "vrow"):
+        column = getattr(out, name)
+        column[have] = getattr(known, name)[idx[have]]
+        if fresh is not known:
+            column[~have] = getattr(fresh, name)
+    return out
+
+
 def _mvc_at(limits: ProjectedLimits, s: float) -> tuple[float, float, tuple[int, int], int]:
     p = boundary_profile(limits, np.array([s]))
     return (
@@ -604,9 +629,11 @@ def find_switch_points(
     samples: int = 1000,
     extra: FloatArray | None = None,
     cusps: list[float] | None = None,
+    known: _Profile | None = None,
 ) -> list[SwitchPoint]:
     """All candidate switch points on ``[s_start, s_end]`` (see the module docstring);
-    ``cusps`` from :func:`find_cusps`."""
+    ``cusps`` from :func:`find_cusps`; ``known``, the MVC already sampled at some of the
+    points (a :func:`boundary_profile`, its ``s`` increasing), is not sampled again."""
     length = s_end - s_start
     # each breakpoint enters as its two one-sided neighbours, so that every sampling interval
     # lies on one stretch (the coefficients may jump at a knot, and a value exactly on it
@@ -624,7 +651,7 @@ def find_switch_points(
     )
     grid = grid[~np.isin(grid, bps)]
     grid = grid[(grid >= s_start) & (grid <= s_end)]
-    prof = boundary_profile(limits, grid)
+    prof = _profile_reusing(limits, grid, known)
     out: list[SwitchPoint] = []
     h = 1e-6 * length
 

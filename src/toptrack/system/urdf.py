@@ -224,11 +224,11 @@ class UrdfSystem(System):
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
         pin, model, data = self._pin, self.model, self.data
 
-        def one(x: FloatArray) -> FloatArray:
-            m = np.array(pin.crba(model, data, self.pin_configuration(x)), dtype=float)
-            return np.asarray(np.triu(m) + np.triu(m, 1).T, dtype=float)
-
-        return self._each(one, q)
+        # crba fills the upper triangle; the lower one is copied from it, for all points at once
+        m = self._each(lambda x: pin.crba(model, data, self.pin_configuration(x)), q)
+        lower = np.tril_indices(self.n, -1)
+        m[..., lower[0], lower[1]] = m[..., lower[1], lower[0]]
+        return m
 
     def gravity(self, q: ArrayLike) -> FloatArray:
         pin, model, data = self._pin, self.model, self.data
