@@ -627,3 +627,39 @@ def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
             x, y = getattr(fast, f), getattr(slow, f)
             assert x.dtype.kind == y.dtype.kind, (trial, f)
             assert np.array_equal(x, y, equal_nan=True), (trial, f, x, y)
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_compiled_crossing_scan_equals_the_python_one(
+    robot: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A compiled step that may cross another curve is scanned and refined by
+    ``kernel.meet_event``; with ``curves._COMPILED_MEET = False`` the same is done by
+    ``curves._first_event`` in Python.  Both follow the same arithmetic (the continuous
+    extension, the other curves' envelope, Brent's method), so the solution is bit for bit
+    the same: duration, events and the sampled motion (UR5 and Panda random splines, whose
+    forward curves meet backward ones several times)."""
+    pytest.importorskip("pinocchio")
+    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from toptrack.solver import curves
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    path = SplinePath(random_waypoints(system, home, 0), coordinates=system.coordinates)
+    limits = [
+        ForceLimit(system.effort_limits),
+        VelocityLimit(system.velocity_limits),
+        AccelerationLimit(acc),
+    ]
+    problem = toptrack.Problem(system, path, limits)  # type: ignore[arg-type]
+    fast = toptrack.solve(problem, verify=False)
+    monkeypatch.setattr(curves, "_COMPILED_MEET", False)
+    slow = toptrack.solve(problem, verify=False)
+    assert fast.status == slow.status == "optimal"
+    assert fast.duration == slow.duration
+    assert fast.result.events == slow.result.events
+    t = np.linspace(0.0, fast.duration, 301)
+    a, b = fast.trajectory.evaluate(t), slow.trajectory.evaluate(t)
+    assert np.array_equal(a.q, b.q)
+    assert np.array_equal(a.force, b.force)

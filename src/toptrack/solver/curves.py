@@ -890,6 +890,10 @@ class _MeetEvents(_Events):
         return np.where(np.isnan(other), np.inf, other - sd)[None, :]
 
 
+_COMPILED_MEET = True
+"""Whether the compiled steps' crossings of other curves are scanned and refined by
+:func:`toptrack.solver.kernel.meet_event` (else by :func:`_first_event`, the same values)."""
+
 _BATCH = 32
 """Steps per compiled call of the kernel path (fewer where an event ends the piece)."""
 
@@ -998,10 +1002,20 @@ class _KernelStepper(_PieceStepper):
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
         if self.meet is not None and (may_meet or self._scan_each):
-            # (the scan's values at the anchors first: no other curve at or below this one
-            # at any anchor after the start is no crossing, as _first_event would find)
-            g = self.meet.values(step._node_values())[0]
-            other = _first_event(step, self.meet) if np.any(g[1:] <= 0) else None
+            if self._meet_arrays is not None and _COMPILED_MEET:  # (the same, compiled)
+                from .kernel import meet_event
+
+                compiled: Any = meet_event
+                h = step.t1 - step.t0
+                theta = float(
+                    compiled(step._node_values(), step.t0, h, self.rhs.origin, *self._meet_arrays)
+                )
+                other = None if math.isnan(theta) else (step.t0 + theta * h, self.meet.index)
+            else:
+                # (the scan's values at the anchors first: no other curve at or below this
+                # one at any anchor after the start is no crossing, as _first_event finds)
+                g = self.meet.values(step._node_values())[0]
+                other = _first_event(step, self.meet) if np.any(g[1:] <= 0) else None
             if other is not None:
                 t_m = other[0]
                 if (

@@ -1744,6 +1744,38 @@ def tangent_values(
 
 
 @_jit
+def tangent_known(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    s: FloatArray,
+    h: float,
+    acc: FloatArray,
+    pair: IntArray,
+    out: FloatArray,
+) -> None:
+    """:func:`tangent_values` where the MVC and its pair at each ``s`` are known (``acc``,
+    ``pair`` of :func:`profile_points`, whose arithmetic is the same): the same values
+    without computing the MVC again."""
+    co = np.empty(coef.shape[2])
+    bounds = np.empty(2)
+    for p in range(s.size):
+        v, bj, bk = acc[p], pair[p, 0], pair[p, 1]
+        if bj < 0 or not math.isfinite(v):
+            out[p] = nan
+            continue
+        all_columns(edges, coef, ndeg, s[p], co)
+        admissible_bounds(co, m, lo, hi, v, bounds)
+        alpha = 0.5 * (min(max(bounds[1], -1e300), 1e300) + min(max(bounds[0], -1e300), 1e300))
+        plus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] + h)
+        minus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] - h)
+        out[p] = alpha - v * ((plus - minus) / (2.0 * h))
+
+
+@_jit
 def velocity_values(
     edges: FloatArray,
     coef: FloatArray,
@@ -1898,6 +1930,135 @@ def envelope_velocity(
             if math.isnan(best) or (not math.isnan(v) and v < best):
                 best = v
         out[p] = best
+
+
+@_jit
+def _meet_value(
+    node: FloatArray,
+    t0: float,
+    h: float,
+    theta: float,
+    origin: float,
+    origins: FloatArray,
+    increasing: IntArray,
+    key_off: IntArray,
+    keys: FloatArray,
+    step_off: IntArray,
+    nodes: FloatArray,
+    t0s: FloatArray,
+    hs: FloatArray,
+    spans: FloatArray,
+    slacks: FloatArray,
+    tb: FloatArray,
+    yb: FloatArray,
+    sb: FloatArray,
+    vb: FloatArray,
+) -> float:
+    """The crossing function at ``θ`` of the step: the other curves' lowest ``ṡ`` minus
+    this one's (``inf`` where none reaches; as ``curves._MeetEvents.values`` on the step's
+    continuous extension, NaN read as ``inf``)."""
+    tb[0] = t0 + theta * h
+    dense_points(node, t0, h, tb, yb)
+    sb[0] = origin + yb[0, 0]
+    envelope_velocity(
+        sb, origins, increasing, key_off, keys, step_off, nodes, t0s, hs, spans, slacks, vb
+    )
+    if math.isnan(vb[0]):
+        return inf
+    value = vb[0] - yb[1, 0]
+    return inf if math.isnan(value) else value
+
+
+@_jit
+def meet_event(
+    node: FloatArray,
+    t0: float,
+    h: float,
+    origin: float,
+    origins: FloatArray,
+    increasing: IntArray,
+    key_off: IntArray,
+    keys: FloatArray,
+    step_off: IntArray,
+    nodes: FloatArray,
+    t0s: FloatArray,
+    hs: FloatArray,
+    spans: FloatArray,
+    slacks: FloatArray,
+) -> float:
+    """Where the step (anchors ``node``, ``[t0, t0 + h]``, ``s = origin + σ``) first meets
+    the other curves, as θ in [0, 1], or NaN: ``curves._first_event`` on the crossing
+    function compiled — no other curve at or below this one at an anchor after the start
+    (checked on the anchors' states, then on the extension at the anchors' times) is no
+    crossing; else the first such bracket, refined by Brent's method (xtol = rtol = 4 ε)
+    from where the function is defined, or dropped if its end value was noise."""
+    n = node.shape[1]
+    sb = np.empty(1)
+    vb = np.empty(1)
+    below = False
+    for j in range(1, n):
+        sb[0] = origin + node[0, j]
+        envelope_velocity(
+            sb, origins, increasing, key_off, keys, step_off, nodes, t0s, hs, spans, slacks, vb
+        )
+        if not math.isnan(vb[0]) and vb[0] - node[1, j] <= 0.0:
+            below = True
+            break
+    if not below:
+        return nan
+    ts = np.empty(n)
+    for j in range(n):
+        ts[j] = t0 + cheb[j] * h
+    ys = np.empty((2, n))
+    dense_points(node, t0, h, ts, ys)
+    sv = np.empty(n)
+    for j in range(n):
+        sv[j] = origin + ys[0, j]
+    other = np.empty(n)
+    envelope_velocity(
+        sv, origins, increasing, key_off, keys, step_off, nodes, t0s, hs, spans, slacks, other
+    )
+    tb = np.empty(1)
+    yb = np.empty((2, 1))
+
+    def f(theta: float) -> float:
+        return _meet_value(
+            node, t0, h, theta, origin, origins, increasing, key_off, keys, step_off, nodes,
+            t0s, hs, spans, slacks, tb, yb, sb, vb,
+        )  # fmt: skip
+
+    for j in range(1, n):
+        g = inf if math.isnan(other[j]) else other[j] - ys[1, j]
+        if not g <= 0.0:
+            continue
+        a_th = float((ts[j - 1] - t0) / h)
+        b_th = float((ts[j] - t0) / h)
+        fa = f(a_th)
+        fb = f(b_th)
+        if math.isinf(fa) and fb <= 0.0:
+            blo, bhi = a_th, b_th
+            for _ in range(80):
+                mid = 0.5 * (blo + bhi)
+                if math.isinf(f(mid)):
+                    blo = mid
+                else:
+                    bhi = mid
+            a_th = bhi
+            fa = f(a_th)
+        if not fa > 0.0:
+            return a_th
+        if not fb <= 0.0:  # the anchor's value was noise: no crossing in this bracket
+            continue
+        if fb == 0.0:
+            return b_th
+        w = np.empty(BRENT_WORK)
+        _brent_work(w, a_th, b_th, fa, fb, 4.0 * eps, 4.0 * eps)
+        for _ in range(100):
+            if _brent_advance(w):
+                break
+            w[4] = f(w[1])
+        return float(w[1])
+    return nan
 
 
 _NO_MEET = (

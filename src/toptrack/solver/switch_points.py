@@ -66,6 +66,8 @@ class _Profile:
     vlc: FloatArray
     pair: NDArray[np.int64]
     vrow: NDArray[np.int64]
+    compiled: bool = False
+    """Computed by :func:`toptrack.solver.kernel.profile_points` (every point)."""
 
     @property
     def value(self) -> FloatArray:
@@ -89,7 +91,7 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
             k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, ss, acc, pair, vel, vrow
         )
         if np.all(np.isfinite(acc) | np.isinf(acc)):  # (NaN: let the direct path decide)
-            return _Profile(ss, acc, vel, pair, vrow)
+            return _Profile(ss, acc, vel, pair, vrow, compiled=True)
     co = safe_evaluate(limits, s)
     mv = max_velocity(co)
     return _Profile(s, mv.acceleration, mv.velocity, mv.pair, mv.velocity_row)
@@ -111,6 +113,7 @@ def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | N
         np.empty(s.size),
         np.empty((s.size, 2), dtype=np.int64),
         np.empty(s.size, dtype=np.int64),
+        compiled=known.compiled and fresh.compiled,
     )
     for name in ("mvc_acc", "vlc", "pair", "vrow"):
         column = getattr(out, name)
@@ -130,18 +133,29 @@ def _mvc_at(limits: ProjectedLimits, s: float) -> tuple[float, float, tuple[int,
     )
 
 
-def _tangent_function(limits: ProjectedLimits, s: FloatArray, h: float) -> FloatArray:
+def _tangent_function(
+    limits: ProjectedLimits, s: FloatArray, h: float, known: _Profile | None = None
+) -> FloatArray:
     """``α(s) − MVC(s)·MVC′(s)`` on the acceleration MVC: ``α`` the single admissible s̈
     there, ``MVC′`` the central difference (step ``h``) of the branch of the MVC set by the
     pair of rows binding at ``s`` (the smooth curve whose tangency is sought; beside a kink
-    the MVC itself is the lower of two branches).  NaN where the MVC is infinite."""
+    the MVC itself is the lower of two branches).  NaN where the MVC is infinite.
+    ``known``: the compiled profile at ``s``, if there is one (not computed again)."""
     ss = np.atleast_1d(np.asarray(s, dtype=float))
     kernel = compiled_kernel(limits)
     if kernel is not None and ss.size and _inside(kernel, ss - h) and _inside(kernel, ss + h):
-        from .kernel import tangent_values
-
         out = np.empty(ss.size)
         k = kernel
+        if known is not None and known.compiled:
+            from .kernel import tangent_known
+
+            tangent_known(
+                k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, float(h),
+                np.ascontiguousarray(known.mvc_acc), np.ascontiguousarray(known.pair), out,
+            )  # fmt: skip
+            return out
+        from .kernel import tangent_values
+
         tangent_values(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, float(h), out)
         return out
     mid = boundary_profile(limits, ss)
@@ -671,7 +685,11 @@ def find_switch_points(
     # tangent points of the acceleration MVC (within stretches set by one pair of rows)
     inner = (grid > s_start + h) & (grid < s_end - h)
     g = np.full(grid.shape, np.nan)
-    g[inner] = _tangent_function(limits, grid[inner], h)
+    inside = _Profile(
+        grid[inner], prof.mvc_acc[inner], prof.vlc[inner], prof.pair[inner], prof.vrow[inner],
+        compiled=prof.compiled,
+    )  # fmt: skip
+    g[inner] = _tangent_function(limits, grid[inner], h, inside)
     for bp in limits.breakpoints:  # a stencil across a knot sees the MVC's jump, not a slope
         g[np.abs(grid - bp) <= 1.5 * h] = np.nan
     same_pair = np.all(prof.pair[:-1] == prof.pair[1:], axis=1)
