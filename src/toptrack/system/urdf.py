@@ -280,16 +280,24 @@ class UrdfSystem(System):
         """``a = M q′ = RNEA(q, 0, q′) − g``, ``b = RNEA(q, q′, q″) − g``, ``c = g``."""
         pin, model, data = self._pin, self.model, self.data
         zero = np.zeros(self.n)
-
-        def one(x: FloatArray, d1: FloatArray, d2: FloatArray) -> FloatArray:
-            qp = self.pin_configuration(x)
-            g = np.array(pin.computeGeneralizedGravity(model, data, qp))
-            a = np.array(pin.rnea(model, data, qp, zero, d1)) - g
-            b = np.array(pin.rnea(model, data, qp, d1, d2)) - g
-            return np.stack([a, b, g])
-
-        out = self._each(one, q, dq, ddq)
-        return out[..., 0, :], out[..., 1, :], out[..., 2, :]
+        qq, d1s, d2s = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
+        lead = qq.shape[:-1]
+        flat = [x.reshape(-1, self.n) for x in (qq, d1s, d2s)]
+        out = np.empty((3, flat[0].shape[0], self.n))  # a, b, c = g, written in place
+        conf = self.pin_configuration
+        for k, (x, d1, d2) in enumerate(zip(*flat, strict=True)):
+            qp = conf(x)
+            g = out[2, k]
+            g[:] = pin.computeGeneralizedGravity(model, data, qp)
+            out[0, k] = pin.rnea(model, data, qp, zero, d1)
+            out[0, k] -= g
+            out[1, k] = pin.rnea(model, data, qp, d1, d2)
+            out[1, k] -= g
+        return (
+            out[0].reshape(*lead, self.n),
+            out[1].reshape(*lead, self.n),
+            out[2].reshape(*lead, self.n),
+        )
 
     def check_metric(self, q: ArrayLike, field: str = "system.urdf") -> None:
         try:
