@@ -615,9 +615,13 @@ def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
         hi, lo = np.abs(rng.normal(size=(1, m))), -np.abs(rng.normal(size=(1, m)))
         hi[rng.random((1, m)) < 0.2] = np.inf
         lo[rng.random((1, m)) < 0.2] = -np.inf
+        lo[rng.random((1, m)) < 0.1] = -0.0
+        if trial == 0:  # a static row at rest on its bound −0.0: the violation is +0.0
+            a, b, c, d = (np.zeros((1, m)) for _ in range(4))
+            lo, hi = np.full((1, m), -0.0), np.ones((1, m))
         none = np.zeros((1, 0))
         co = Coefficients(a, b, c, d, lo, hi, none, none, none, none)
-        v = np.array([rng.choice([0.0, 1.3, np.inf, 0.5])])
+        v = np.array([rng.choice([0.0, 1.3, np.inf, 0.5]) if trial else 0.0])
         monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
         fast = rows.acceleration_bounds(co, v)
         monkeypatch.setenv("TOPTRACK_NO_JIT", "1")
@@ -627,6 +631,8 @@ def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
             x, y = getattr(fast, f), getattr(slow, f)
             assert x.dtype.kind == y.dtype.kind, (trial, f)
             assert np.array_equal(x, y, equal_nan=True), (trial, f, x, y)
+            real = ~np.isnan(x)  # (and the sign of zero; NaN's sign means nothing)
+            assert np.array_equal(np.signbit(x[real]), np.signbit(y[real])), (trial, f, x, y)
 
 
 @pytest.mark.parametrize("robot", ["ur5", "panda"])

@@ -292,6 +292,11 @@ class Curve:
             i_out[mask] = i
         return t_out, v_out, i_out
 
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_fast"] = None  # (holds the compiled function: rebuilt when first needed)
+        return state
+
     def _make_fast(self) -> Any:
         """What :meth:`locate` passes to the compiled inversion (cached), or ``False``."""
         steps, bounds = self._lookup()

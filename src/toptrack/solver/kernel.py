@@ -1702,7 +1702,7 @@ def bounds_one(rows: FloatArray, m: int, v: float, out_f: FloatArray, out_i: Int
                 srow = i
     out_f[0] = best_u
     out_f[1] = best_l
-    out_f[2] = worst if math.isnan(worst) else max(worst, 0.0)
+    out_f[2] = worst if (math.isnan(worst) or worst > 0.0) else 0.0  # (+0.0, as np.maximum)
     out_i[0] = iu % m
     out_i[1] = 1 if iu < m else -1
     out_i[2] = il % m
@@ -1863,7 +1863,9 @@ def bisect_key(
     ``numpy.linspace(a, b, 33)`` in order and keeps the interval where it first differs
     from ``a``'s (where the key flickers, as beside a cusp, the first change is the one
     kept, as in ``switch_points._bisect``); inside that interval plain bisection, one
-    evaluation a bit (the 31-point passes of the numpy path cost ~3 a bit one by one)."""
+    evaluation a bit (the 31-point passes of the numpy path cost ~3 a bit one by one).  Where
+    the key flickers inside that first interval, bisection may stop at a later change than
+    the numpy path's passes; a clean change is located to the same round-off."""
     key_a = profile_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, mode, a)
     step = (b - a) / 32.0
     prev = a
@@ -1991,7 +1993,9 @@ def meet_event(
     function compiled — no other curve at or below this one at an anchor after the start
     (checked on the anchors' states, then on the extension at the anchors' times) is no
     crossing; else the first such bracket, refined by Brent's method (xtol = rtol = 4 ε)
-    from where the function is defined, or dropped if its end value was noise."""
+    from where the function is defined, or dropped if its end value was noise.  (Should Brent
+    not converge in 100 iterations, its last iterate is returned, as by :func:`refine_event`;
+    the Python path raised ``RuntimeError``.)"""
     n = node.shape[1]
     sb = np.empty(1)
     vb = np.empty(1)

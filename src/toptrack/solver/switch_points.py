@@ -98,9 +98,10 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
 
 
 def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | None) -> _Profile:
-    """:func:`boundary_profile` at ``s``, taking the points ``known`` has from it (the
-    profile is computed point by point, so the result is the same)."""
-    if known is None or known.s.size == 0 or s.size == 0:
+    """:func:`boundary_profile` at ``s``, taking the points ``known`` has from it when both
+    are compiled (:func:`toptrack.solver.kernel.profile_points` computes each point alone, so
+    the result is bitwise the same; numpy's matrix products depend on the batch, by an ulp)."""
+    if known is None or not known.compiled or known.s.size == 0 or s.size == 0:
         return boundary_profile(limits, s)
     idx = np.minimum(np.searchsorted(known.s, s), known.s.size - 1)
     have = known.s[idx] == s

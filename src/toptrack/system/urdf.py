@@ -224,8 +224,11 @@ class UrdfSystem(System):
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
         pin, model, data = self._pin, self.model, self.data
 
+        qq = np.asarray(q, dtype=float)
+        if qq.size == 0:  # (no configurations: no matrices)
+            return np.zeros((*qq.shape[:-1], self.n, self.n))
         # crba fills the upper triangle; the lower one is copied from it, for all points at once
-        m = self._each(lambda x: pin.crba(model, data, self.pin_configuration(x)), q)
+        m = self._each(lambda x: pin.crba(model, data, self.pin_configuration(x)), qq)
         lower = np.tril_indices(self.n, -1)
         m[..., lower[0], lower[1]] = m[..., lower[1], lower[0]]
         return m
