@@ -182,20 +182,14 @@ class ChebyshevLimits(ProjectedLimits):
         """The row columns (``tangent=False``) or the q′ columns at ``s``."""
         ss = np.atleast_1d(np.asarray(s, dtype=float))
         count = ss.size
-        if not tangent and 0 < count <= _COMPILED_POINTS:
-            kernel = self.__dict__.get("_kernel")  # (made by the solver, when it compiles)
-            if kernel is not None and kernel is not False:
-                edges = self._edges
-                if edges[0] <= ss.min() and ss.max() <= edges[-1]:  # (False for NaN)
-                    from ..solver.jit import jit_enabled
+        kernel = self._compiled_for(ss) if not tangent else None
+        if kernel is not None:
+            from ..solver.kernel import points_every_column
 
-                    if jit_enabled():
-                        from ..solver.kernel import points_every_column
-
-                        out = np.empty((count, self.n_rows))
-                        compiled: Any = points_every_column
-                        compiled(kernel.edges, kernel.coef, kernel.ndeg, ss, out)
-                        return out
+            out = np.empty((count, self.n_rows))
+            compiled: Any = points_every_column
+            compiled(kernel.edges, kernel.coef, kernel.ndeg, ss, out)
+            return out
         cols = slice(self.n_rows, None) if tangent else slice(0, self.n_rows)
         idx = np.searchsorted(self._edges, ss, side="right") - 1
         # the last stretch includes s_end; outside the path (or NaN): direct evaluation
@@ -224,6 +218,18 @@ class ChebyshevLimits(ProjectedLimits):
             co, dq = self.exact.evaluate_with_tangent(ss[direct])
             out[direct] = dq if tangent else self._columns(co)
         return out
+
+    def _compiled_for(self, ss: FloatArray) -> Any:
+        """The solver's compiled kernel of these rows (made when it compiles), if it is in
+        use and the points are few and all on the path (not NaN); else ``None``."""
+        kernel = self.__dict__.get("_kernel")
+        if kernel is None or kernel is False or not 0 < ss.size <= _COMPILED_POINTS:
+            return None
+        if not (self._edges[0] <= ss.min() and ss.max() <= self._edges[-1]):
+            return None
+        from ..solver.jit import jit_enabled
+
+        return kernel if jit_enabled() else None
 
     def tangent(self, s: ArrayLike) -> FloatArray:
         """The path's tangent ``q′`` at ``s`` (``(N, n)``) from the same interpolants (direct

@@ -265,17 +265,14 @@ class Curve:
             shape = sigma.shape if sigma.ndim else (1,)
             return t_c.reshape(shape), v_c.reshape(shape), i_c.reshape(shape)
         sigma = np.atleast_1d(np.asarray(s, dtype=float)) - self.origin
-        steps, bounds = self._lookup()
+        steps = self._lookup()[0]
         if not steps:
             return (
                 np.full(sigma.shape, np.nan),
                 np.full(sigma.shape, np.nan),
                 np.full(sigma.shape, -1, dtype=np.int64),
             )
-        increasing = bounds[-1] >= bounds[0]
-        keys = bounds if increasing else bounds[::-1]
-        # the curve's ends are located events: accept queries within round-off of them
-        slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+        keys, increasing, slack = self._ordered()
         t_out = np.full(sigma.shape, np.nan)
         v_out = np.full(sigma.shape, np.nan)
         i_out = np.full(sigma.shape, -1, dtype=np.int64)
@@ -299,18 +296,24 @@ class Curve:
 
     def _make_fast(self) -> Any:
         """What :meth:`locate` passes to the compiled inversion (cached), or ``False``."""
-        steps, bounds = self._lookup()
-        packed = self._packed() if steps else None
+        packed = self._packed() if self._lookup()[0] else None
         if packed is None:
             self._fast = False
             return False
         from .kernel import curve_locate
 
-        increasing = bounds[-1] >= bounds[0]
-        keys = bounds if increasing else bounds[::-1]
-        slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+        keys, increasing, slack = self._ordered()
         self._fast = (curve_locate, np.ascontiguousarray(keys), int(increasing), slack, packed)
         return self._fast
+
+    def _ordered(self) -> tuple[FloatArray, bool, float]:
+        """The steps' boundaries in σ, ascending; whether σ increases along the curve; and
+        the slack at its ends (they are located events: queries within round-off of them
+        are accepted).  For a curve with steps."""
+        bounds = self._lookup()[1]
+        increasing = bool(bounds[-1] >= bounds[0])
+        keys = bounds if increasing else bounds[::-1]
+        return keys, increasing, 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
 
     def _packed(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
         """Every step's continuous-extension anchors, starts and sizes as arrays for the
@@ -369,16 +372,14 @@ class CurveSet:
                 [],
             )
             for c, (_, _, _) in parts:
-                bounds = c._lookup()[1]
-                inc = bool(bounds[-1] >= bounds[0])
-                k = bounds if inc else bounds[::-1]
+                k, inc, slack = c._ordered()
                 origins.append(c.origin)
                 increasing.append(int(inc))
                 keys.append(k)
                 key_off.append(key_off[-1] + k.size)
                 step_off.append(step_off[-1] + k.size - 1)
                 spans.append(c.s_range())
-                slacks.append(64 * _EPS * (abs(c.origin) + float(np.max(np.abs(k)))))
+                slacks.append(slack)
             self._pack = (
                 np.array(origins, dtype=float),
                 np.array(increasing, dtype=np.int64),

@@ -1711,6 +1711,31 @@ def bounds_one(rows: FloatArray, m: int, v: float, out_f: FloatArray, out_i: Int
 
 
 @_jit
+def _tangent_at(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    s: float,
+    h: float,
+    v: float,
+    bj: int,
+    bk: int,
+    co: FloatArray,
+    bounds: FloatArray,
+) -> float:
+    """The tangent function at ``s`` where the MVC is ``v``, set by the pair ``bj, bk``, and
+    ``co`` holds every column there (:func:`all_columns`)."""
+    admissible_bounds(co, m, lo, hi, v, bounds)
+    alpha = 0.5 * (min(max(bounds[1], -1e300), 1e300) + min(max(bounds[0], -1e300), 1e300))
+    plus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s + h)
+    minus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s - h)
+    return float(alpha - v * ((plus - minus) / (2.0 * h)))
+
+
+@_jit
 def tangent_values(
     edges: FloatArray,
     coef: FloatArray,
@@ -1736,11 +1761,7 @@ def tangent_values(
         if bj < 0 or not math.isfinite(v):
             out[p] = nan
             continue
-        admissible_bounds(co, m, lo, hi, v, bounds)
-        alpha = 0.5 * (min(max(bounds[1], -1e300), 1e300) + min(max(bounds[0], -1e300), 1e300))
-        plus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] + h)
-        minus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] - h)
-        out[p] = alpha - v * ((plus - minus) / (2.0 * h))
+        out[p] = _tangent_at(edges, coef, ndeg, m, lo, hi, s[p], h, v, bj, bk, co, bounds)
 
 
 @_jit
@@ -1768,11 +1789,7 @@ def tangent_known(
             out[p] = nan
             continue
         all_columns(edges, coef, ndeg, s[p], co)
-        admissible_bounds(co, m, lo, hi, v, bounds)
-        alpha = 0.5 * (min(max(bounds[1], -1e300), 1e300) + min(max(bounds[0], -1e300), 1e300))
-        plus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] + h)
-        minus = pair_mvc(edges, coef, ndeg, m, lo, hi, bj, bk, s[p] - h)
-        out[p] = alpha - v * ((plus - minus) / (2.0 * h))
+        out[p] = _tangent_at(edges, coef, ndeg, m, lo, hi, s[p], h, v, bj, bk, co, bounds)
 
 
 @_jit

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..limits.base import Coefficients
+from .jit import jit_enabled
 
 __all__ = [
     "Bounds",
@@ -54,7 +55,7 @@ class Bounds:
 def acceleration_bounds(co: Coefficients, sd: ArrayLike) -> Bounds:
     """The ``2m`` candidates ``s̈ = (B − b ṡ² − d ṡ − c)/a`` compared at each state."""
     v = np.asarray(sd, dtype=float)[:, None]
-    if v.shape[0] == 1 and co.a.shape == (1, co.a.shape[1]) and co.a.shape[1] and _compiled():
+    if v.shape[0] == 1 and co.a.shape[0] == 1 and co.a.shape[1] > 0 and jit_enabled():
         return _bounds_one(co, float(v[0, 0]))
     rest = co.b * v * v + co.d * v + co.c
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -102,12 +103,6 @@ def acceleration_bounds(co: Coefficients, sd: ArrayLike) -> Bounds:
         static_violation=np.maximum(viol[idx, srow], 0.0),
         static_row=srow,
     )
-
-
-def _compiled() -> bool:
-    from .jit import jit_enabled
-
-    return jit_enabled()
 
 
 def _bounds_one(co: Coefficients, v: float) -> Bounds:
