@@ -14,6 +14,7 @@ Expected values:
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -325,3 +326,73 @@ def test_a_file_that_is_not_urdf_gives_one_error_line_on_the_cli(tmp_path: FileP
     assert len(lines) == 1, run.stderr
     assert "system.urdf" in lines[0] and "not a valid URDF file" in lines[0]
     assert "XML_ERROR_PARSING_TEXT" in lines[0] and run.stdout == ""
+
+
+def _rnea_each(system: UrdfSystem, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    data = system.model.createData()
+    return np.array(
+        [
+            pin.rnea(system.model, data, system.pin_configuration(q[i]), v[i], a[i])
+            for i in range(len(q))
+        ]
+    )
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_batched_inverse_dynamics_is_pinocchios_rnea_state_by_state(name: str) -> None:
+    """Many states go to Pinocchio's batched RNEA (``system/pin_batch.py``): bitwise the
+    torques of ``pinocchio.rnea`` called state by state (the independent value); the path
+    coefficients of many points bitwise those of one point at a time (the per-point loop with
+    ``computeGeneralizedGravity``); and the process's OpenMP thread count is left as it was."""
+    import pinocchio as pin
+
+    from toptrack.system import pin_batch
+
+    system = UrdfSystem.from_robot(name)
+    rng = np.random.default_rng(11)
+    q, v, a = (rng.uniform(-2, 2, (3 * pin_batch.MIN_BATCH, system.n)) for _ in range(3))
+    lib = pin_batch._openmp(pin)
+    if sys.platform.startswith("linux"):  # (the batch is used here: CI runs on Linux)
+        assert lib is not None
+    before = pin.omp_get_max_threads()
+    if lib is not None:
+        lib.omp_set_num_threads(before + 3)  # an unusual count, to see it is kept
+    try:
+        batched = system.inverse_dynamics(q, v, a)
+        assert pin.omp_get_max_threads() == (before + 3 if lib is not None else before)
+    finally:
+        if lib is not None:
+            lib.omp_set_num_threads(before)
+    assert np.array_equal(batched, _rnea_each(system, q, v, a))
+    assert np.array_equal(
+        system.inverse_dynamics(
+            q.reshape(3, -1, system.n), v.reshape(3, -1, system.n), a.reshape(3, -1, system.n)
+        ),
+        batched.reshape(3, -1, system.n),
+    )
+    many = system.path_coefficients(q, v, a)
+    for i in range(0, len(q), 7):
+        one = system.path_coefficients(q[i : i + 1], v[i : i + 1], a[i : i + 1])
+        for x, y in zip(many, one, strict=True):
+            assert np.array_equal(x[i : i + 1], y)
+
+
+def test_batched_inverse_dynamics_of_a_continuous_joint(tmp_path: FilePath) -> None:
+    """A continuous joint (Pinocchio's cos/sin pair, nq = 2): the batched configurations and
+    torques are bitwise those of ``pin_configuration`` and ``pinocchio.rnea`` per state."""
+    from toptrack.system.pin_batch import MIN_BATCH
+
+    text = PLANAR.read_text().replace(
+        '<joint name="q1" type="revolute">', '<joint name="q1" type="continuous">'
+    )
+    urdf = tmp_path / "continuous.urdf"
+    urdf.write_text(text)
+    system = UrdfSystem(urdf)
+    assert system.model.nq == 3 and system.n == 2
+    rng = np.random.default_rng(5)
+    q, v, a = (rng.uniform(-4, 4, (MIN_BATCH + 5, 2)) for _ in range(3))
+    conf = system._configurations(q)
+    assert np.array_equal(conf, np.array([system.pin_configuration(x) for x in q]))
+    assert np.array_equal(system.inverse_dynamics(q, v, a), _rnea_each(system, q, v, a))

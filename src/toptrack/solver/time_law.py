@@ -85,14 +85,18 @@ class TimeLaw:
         """``(s, ṡ, s̈)`` at times ``t`` (clipped to ``[0, duration]``); with ``segment``, on
         that segment (or, an array of indices, each time on its own), extended to ``t`` — the
         one-sided values at its ends, where the acceleration jumps."""
-        tt = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
-        idx = self.segment_index(tt, segment)
+        given = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.duration)
+        tt = given.ravel()
+        idx = self.segment_index(given, segment).ravel()
         s = np.empty(tt.shape)
         sd = np.empty(tt.shape)
         sdd = np.empty(tt.shape)
-        for i in np.unique(idx):
-            mask = idx == i
-            seg = self.segments[int(i)]
+        # the times of each segment, in their order (a stable sort: the same batches as a
+        # mask per segment, without a pass over all times for each of them)
+        order = np.argsort(idx, kind="stable")
+        cuts = np.flatnonzero(np.diff(idx[order])) + 1
+        for mask in np.split(order, cuts) if order.size else []:
+            seg = self.segments[int(idx[mask[0]])]
             local = np.clip(seg.local_lo + (tt[mask] - seg.start), seg.local_lo, seg.local_hi)
             y = seg.step(local).reshape(2, -1)
             # clamped just inside the segment's stretch between knots (≤ 1 ulp), so that the
@@ -107,4 +111,4 @@ class TimeLaw:
             else:
                 co = seg.rhs.coefficients(y[0])
                 sdd[mask] = seg.rhs.acceleration(co, y[1])
-        return s, sd, sdd
+        return s.reshape(given.shape), sd.reshape(given.shape), sdd.reshape(given.shape)

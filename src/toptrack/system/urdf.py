@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DynamicsError, SchemaError
 from .base import System
+from .pin_batch import MIN_BATCH, rnea_columns
 
 __all__ = ["UrdfSystem"]
 
@@ -253,9 +254,42 @@ class UrdfSystem(System):
 
         return self._each(one, q, v)
 
+    def _configurations(self, q: FloatArray) -> FloatArray:
+        """:meth:`pin_configuration` of each row of ``q`` (``(N, n)`` → ``(N, nq)``)."""
+        if self._simple:
+            return q
+        out = np.empty((q.shape[0], self.model.nq))
+        cont = dict(self._continuous)
+        for jid in range(1, self.model.njoints):
+            joint = self.model.joints[jid]
+            iv = joint.idx_v
+            if iv in cont:
+                out[:, joint.idx_q] = np.cos(q[:, iv])
+                out[:, joint.idx_q + 1] = np.sin(q[:, iv])
+            else:
+                out[:, joint.idx_q] = q[:, iv]
+        return out
+
+    def _rnea_rows(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray | None:
+        """RNEA of each row of ``(N, n)`` arrays in one batched call
+        (:func:`toptrack.system.pin_batch.rnea_columns`; ``None``: not available, or too few
+        rows — loop over them instead)."""
+        if q.shape[0] < MIN_BATCH:
+            return None
+        out = np.empty((q.shape[0], self.n))
+        qp = self._configurations(q)
+        done = rnea_columns(self._pin, self.model, qp.T, v.T, a.T, out.T)
+        return out if done else None
+
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
         """``τ = RNEA(q, q̇, q̈)``."""
         pin, model, data = self._pin, self.model, self.data
+        arrays = [np.asarray(x, dtype=float) for x in (q, v, a)]
+        if arrays[0].ndim > 1 and arrays[0].shape == arrays[1].shape == arrays[2].shape:
+            flat = [x.reshape(-1, self.n) for x in arrays]
+            batch = self._rnea_rows(*flat)
+            if batch is not None:
+                return batch.reshape(arrays[0].shape)
         rnea = pin.rnea
         if self._simple:
             return self._each(lambda x, w, y: rnea(model, data, x, w, y), q, v, a)
@@ -286,6 +320,14 @@ class UrdfSystem(System):
         qq, d1s, d2s = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
         lead = qq.shape[:-1]
         flat = [x.reshape(-1, self.n) for x in (qq, d1s, d2s)]
+        g = self._rnea_rows(flat[0], np.zeros_like(flat[1]), np.zeros_like(flat[1]))
+        if g is not None:  # (batched: RNEA(q, 0, 0) is g, bitwise, tests/test_urdf.py)
+            a = self._rnea_rows(flat[0], np.zeros_like(flat[1]), flat[1])
+            b = self._rnea_rows(flat[0], flat[1], flat[2])
+            assert a is not None and b is not None
+            a -= g
+            b -= g
+            return a.reshape(*lead, self.n), b.reshape(*lead, self.n), g.reshape(*lead, self.n)
         out = np.empty((3, flat[0].shape[0], self.n))  # a, b, c = g, written in place
         conf = self.pin_configuration
         for k, (x, d1, d2) in enumerate(zip(*flat, strict=True)):
