@@ -195,3 +195,63 @@ def test_the_dense_checks_tangent_is_the_trajectorys_own() -> None:
     assert np.array_equal(tangent, sol.trajectory.tangent(t))
     assert np.array_equal(rnea, system.inverse_dynamics(motion.q, motion.qd, motion.qdd))
     assert np.max(np.abs(np.diff(tangent, axis=0))) > 0.1  # (it jumps at the corner)
+
+
+def test_simulation_controls_of_a_steps_stages_at_once_equal_one_at_a_time(paper_solutions) -> None:  # type: ignore[no-untyped-def]
+    """``_Controls.many`` (the controls of all stages of a simulation step in one call) gives
+    what ``_Controls.__call__`` gives time by time — the independent value: the barycentric
+    formula of each sub-interval evaluated alone — to round-off; bitwise on the anchors
+    (a step starts and ends on a sub-interval's end), across sub-intervals, and on a stretch
+    with a directly evaluated sub-interval."""
+    from toptrack.integrate.rk import DENSE_NODES
+    from toptrack.verify import _Controls
+
+    traj = paper_solutions["b"].trajectory
+    segments = [k for k, sg in enumerate(traj.time_law.segments) if sg.t_end > sg.t_start]
+    controls = _Controls(traj, segments, False, 1e-12)
+    pieces = controls._pieces
+    assert len(pieces) > 5
+    rng = np.random.default_rng(3)
+    anchors = np.concatenate([p[0] + DENSE_NODES * p[1] for p in pieces[:4]])
+    inside = np.sort(rng.uniform(pieces[0][0], pieces[5][0] + pieces[5][1], 40))
+    for t in (anchors, inside, np.concatenate([inside[:7], anchors[::5]])):
+        together = controls.many(t)
+        alone = np.column_stack([controls(float(x)) for x in t])
+        scale = np.max(np.abs(alone), axis=1, keepdims=True)
+        assert np.max(np.abs(together - alone) / scale) < 1e-14
+    assert np.array_equal(controls.many(anchors), np.column_stack([controls(x) for x in anchors]))
+    # a sub-interval evaluated directly: the trajectory's own values there
+    start, width, segment, _ = pieces[2]
+    direct = _Controls(traj, segments, False, 1e-12, [*pieces[:2], (start, width, segment, None)])
+    t = start + width * np.array([0.1, 0.5, 0.9])
+    np.testing.assert_allclose(direct.many(t), direct.direct(t, segment), rtol=0, atol=0)
+
+
+def test_the_integrator_announces_the_stage_times_it_calls_at() -> None:
+    """``rk_step`` tells a right-hand side with ``stage_times`` every time it is then called
+    at, as the very floats (the simulation looks its controls up by them), and the step is
+    bitwise the step without the announcement."""
+    from toptrack.integrate.rk import rk_step
+    from toptrack.integrate.tableaus import VERNER98
+
+    class Rhs:
+        def __init__(self) -> None:
+            self.announced: list[float] = []
+            self.called: list[float] = []
+
+        def __call__(self, t: float, y: np.ndarray) -> np.ndarray:
+            self.called.append(float(t))
+            return np.vstack([y[1], -np.sin(3.0 * t) * y[0]])
+
+    class Announcing(Rhs):
+        def stage_times(self, times: np.ndarray) -> None:
+            self.announced += times.tolist()
+
+    y0 = np.array([[0.3], [-1.2]])
+    plain, told = Rhs(), Announcing()
+    t0, h = 0.7123456789, 0.0317
+    a = rk_step(plain, VERNER98, t0, y0, h)
+    b = rk_step(told, VERNER98, t0, y0, h)
+    assert len(told.announced) == VERNER98.stages
+    assert told.called == plain.called and set(told.called) <= set(told.announced)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))

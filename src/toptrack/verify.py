@@ -24,7 +24,13 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from .integrate.rk import DENSE_NODES, IntegrationFailure, barycentric, make_stepper
+from .integrate.rk import (
+    DENSE_NODES,
+    DENSE_WEIGHTS,
+    IntegrationFailure,
+    barycentric,
+    make_stepper,
+)
 from .limits.base import Limit
 from .path.base import Path
 from .system.base import System
@@ -306,6 +312,15 @@ class _Controls:
             pieces = _control_pieces(trajectory, segments, voltage, tol)
         self._pieces = sorted(pieces, key=lambda p: p[0])
         self._starts = [p[0] for p in self._pieces]  # (bisect: one time per call)
+        # every interpolated sub-interval's table, start and width, for :meth:`many`
+        self._start_array = np.array(self._starts)
+        self._widths = np.array([p[1] for p in self._pieces])
+        self._all_tables = all(p[3] is not None for p in self._pieces)
+        self._tables = (
+            np.stack([cast(FloatArray, p[3]) for p in self._pieces])
+            if self._all_tables and self._pieces
+            else None
+        )
 
     @property
     def pieces(self) -> int:
@@ -329,6 +344,72 @@ class _Controls:
         if table is None:
             return self.direct(np.array([t]), segment)[:, 0]
         return barycentric(table, start, width, t)
+
+    def many(self, t: FloatArray) -> FloatArray:
+        """Controls and planned ``q̇`` at the times ``t`` (``(2n, N)``): each on the
+        sub-interval :meth:`__call__` takes it on, by the barycentric formula of
+        :func:`~toptrack.integrate.rk.barycentric` for all of them at once (the same values
+        to round-off; at an anchor, or on a directly evaluated sub-interval, as there)."""
+        which = np.maximum(np.searchsorted(self._start_array, t, side="right") - 1, 0)
+        if self._tables is not None:
+            theta = (t - self._start_array[which]) / self._widths[which]
+            diff = theta[:, None] - DENSE_NODES[None, :]
+            rows, cols = np.nonzero(diff == 0.0)  # (times on an anchor: its value)
+            diff[rows] = 1.0
+            weights = DENSE_WEIGHTS[None, :] / diff
+            den = weights.sum(axis=1)
+            den[rows] = 1.0
+            if den.all():
+                values = np.matmul(self._tables[which], weights[:, :, None])[:, :, 0].T / den
+                values[:, rows] = self._tables[which[rows], :, cols].T
+                return np.asarray(values, dtype=float)
+        out = np.empty((2 * self._trajectory.system.n, t.size))
+        for k in np.unique(which):
+            mask = which == k
+            start, width, segment, table = self._pieces[int(k)]
+            if table is None:
+                out[:, mask] = self.direct(t[mask], segment)
+            else:
+                out[:, mask] = barycentric(table, start, width, t[mask])
+        return out
+
+
+class _StretchRhs:
+    """The simulation's right-hand side ``(q̇, q̈)`` on one stretch, in the stretch's clock
+    ``τ = t − origin``: the controls of a step's stages come from one :meth:`_Controls.many`
+    call when the integrator announces the stage times (:func:`~toptrack.integrate.rk.rk_step`),
+    the forward dynamics from ``acceleration(y, u)`` per state."""
+
+    def __init__(
+        self,
+        n: int,
+        controls: _Controls,
+        origin: float,
+        acceleration: Any,
+    ):
+        self._n, self._controls, self._origin = n, controls, origin
+        self._acceleration = acceleration
+        self._stages: dict[float, FloatArray] = {}
+
+    def stage_times(self, tau: FloatArray) -> None:
+        values = self._controls.many(self._origin + tau)
+        self._stages = dict(zip(tau.tolist(), values.T, strict=True))
+
+    def _u(self, tau: float) -> FloatArray:
+        u = self._stages.get(tau)
+        return self._controls(self._origin + tau) if u is None else u
+
+    def __call__(self, tau: Any, y: FloatArray) -> FloatArray:
+        n = self._n
+        out = np.empty_like(y)
+        out[:n] = y[n:]
+        if y.shape[1] == 1 and np.ndim(tau) == 0:  # (one state: each stage of a step)
+            out[n:, 0] = self._acceleration(y[:, 0], self._u(float(tau)))
+            return out
+        times = np.broadcast_to(np.asarray(tau, dtype=float), (y.shape[1],))
+        for i in range(y.shape[1]):
+            out[n:, i] = self._acceleration(y[:, i], self._u(float(times[i])))
+        return out
 
 
 def simulate(
@@ -397,20 +478,7 @@ def simulate(
         length = segments[stretch[-1]].t_end - origin
         own = [p for k in stretch for p in by_segment.get(k, [])]
         controls = _Controls(trajectory, stretch, drives is not None, rtol, own)
-
-        def rhs(
-            tau: Any, y: FloatArray, controls: _Controls = controls, origin: float = origin
-        ) -> FloatArray:
-            out = np.empty_like(y)
-            out[:n] = y[n:]
-            if y.shape[1] == 1 and np.ndim(tau) == 0:  # (one state: each stage of a step)
-                out[n:, 0] = acceleration(y[:, 0], controls(origin + float(tau)))
-                return out
-            times = np.broadcast_to(np.asarray(tau, dtype=float), (y.shape[1],))
-            for i in range(y.shape[1]):
-                out[n:, i] = acceleration(y[:, i], controls(origin + float(times[i])))
-            return out
-
+        rhs = _StretchRhs(n, controls, origin, acceleration)
         try:
             stepper = make_stepper(method, rhs, 0.0, state, 1.0, rtol, atol, max_step=length)
             times, states = [], []

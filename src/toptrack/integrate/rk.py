@@ -73,9 +73,16 @@ def rk_step(
 
     ``y`` has shape ``(d, N)``; ``h`` is a scalar or an array of ``N`` step sizes (one per
     column).  Returns ``(y_new, error_estimate)``, both ``(d, N)``.
+
+    A ``fun`` with a method ``stage_times`` is told the times of all the stages first
+    (``t + c·h``, the very floats it is then called at), for a scalar ``h``: a right-hand side
+    with an explicit time dependence can evaluate it for the whole step at once.
     """
     c = tableau.c
     hh = np.asarray(h, dtype=float)
+    announce = getattr(fun, "stage_times", None)
+    if announce is not None and hh.ndim == 0:
+        announce(t + c * hh)
     k = np.empty((tableau.stages, *y.shape))
     flat = k.reshape(tableau.stages, -1)
     # a stage may be non-finite (a singular right-hand side): the step is then rejected
@@ -107,6 +114,11 @@ def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatA
     theta = np.atleast_1d((tt - t0) / h)
     diff = theta[:, None] - _CHEB[None, :]
     exact_hit = diff == 0.0
+    if theta.ndim == 1 and not exact_hit.any():  # (the usual case, without errstate's cost)
+        weights = _CHEB_W[None, :] / diff
+        den = weights.sum(axis=1)
+        if den.all():
+            return np.asarray((values @ weights.T) / den, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         weights = _CHEB_W[None, :] / diff
         out = (values @ weights.T) / weights.sum(axis=1)
