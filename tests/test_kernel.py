@@ -669,3 +669,73 @@ def test_compiled_crossing_scan_equals_the_python_one(
     a, b = fast.trajectory.evaluate(t), slow.trajectory.evaluate(t)
     assert np.array_equal(a.q, b.q)
     assert np.array_equal(a.force, b.force)
+
+
+def test_compiled_column_root_is_the_python_search_bit_for_bit() -> None:
+    """``kernel.column_root`` (the singular-point search's root of one a_k, compiled) against
+    ``switch_points._root`` — scipy's algorithm of Brent's method in Python on the same
+    compiled values of the column, the independent driver — at every sign change of every
+    a_k of a knotted random arm on a 2,001-point grid (bitwise), and at brackets without a
+    sign change (the end nearer zero, as there)."""
+    from toptrack.solver.curves import compiled_kernel
+    from toptrack.solver.switch_points import _root
+
+    limits, path = _knotted_limits()
+    k = compiled_kernel(limits)
+    grid = np.linspace(path.s_start, path.s_end, 2001)
+    out = np.empty(1)
+    checked = same_sign = 0
+    for col in range(limits.m):
+        cols = np.array([col], dtype=np.int64)
+
+        def a_k(x: float, cols: np.ndarray = cols) -> float:
+            kernel.columns(k.edges, k.coef, k.ndeg, x, cols, out)
+            return float(out[0])
+
+        values = np.array([a_k(float(x)) for x in grid])
+        for i in range(grid.size - 1):
+            changes = np.sign(values[i]) * np.sign(values[i + 1]) < 0
+            if not changes and i % 97:
+                continue
+            a, b = float(grid[i]), float(grid[i + 1])
+            xtol = 4 * np.finfo(float).eps * max(abs(a), 1.0)
+            compiled = kernel.column_root(k.edges, k.coef, k.ndeg, cols, a, b, xtol)
+            assert compiled == _root(a_k, a, b, xtol)
+            checked += bool(changes)
+            same_sign += not changes
+    assert checked >= 8 and same_sign >= 50
+
+
+def test_singular_point_values_batched_equal_one_root_at_a_time(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The singular-point search takes the MVC and the coefficients beside every root of
+    every a_k in a few compiled calls (``switch_points._RootValues.prepare``): the same
+    switch points, bitwise, as one call per root (its independent form: without the batch),
+    on a PCHIP arm with singular points beside knots and an arm whose a_k have many roots."""
+    from models import random_arm
+    from toptrack.solver import switch_points as sp
+
+    cases = []
+    system, lim = random_arm(3, 2)
+    path = SplinePath(np.random.default_rng(2).uniform(-1.0, 1.0, (5, 3)), interpolation="pchip")
+    cases.append((system, path, [ForceLimit(lim["torque"])]))
+    system, lim = random_arm(4, 0)
+    wp = np.random.default_rng(100).uniform(-1.0, 1.0, (5, 4))
+    wp[:, 2] = 0.3
+    path = SplinePath(wp, interpolation="pchip")
+    cases.append(
+        (system, path, [ForceLimit(lim["torque"]), AccelerationLimit(lim["acceleration"])])
+    )
+    found = 0
+    for system, path, limits in cases:
+        cheb = ChebyshevLimits(ProjectedLimits(system, path, limits))
+        batched = sp.find_switch_points(cheb, path.s_start, path.s_end)
+        with monkeypatch.context() as mp:
+            mp.setattr(sp._RootValues, "prepare", lambda self, roots: None)
+            alone = sp.find_switch_points(cheb, path.s_start, path.s_end)
+        assert [(p.s, p.sd, p.kind, p.sdd, p.side) for p in batched] == [
+            (p.s, p.sd, p.kind, p.sdd, p.side) for p in alone
+        ]
+        found += sum(p.kind == "singular" for p in batched)
+    assert found >= 5

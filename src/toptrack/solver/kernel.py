@@ -214,6 +214,41 @@ def basis(edges: FloatArray, ndeg: IntArray, s: float, t: FloatArray) -> int:
 
 
 @_jit
+def column_root(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    col: IntArray,
+    a: float,
+    b: float,
+    xtol: float,
+) -> float:
+    """``switch_points._root`` of the column ``col`` (one index) between ``a`` and ``b``,
+    compiled: its values from :func:`columns` (bitwise the Python search's ``a_k``), an end
+    where they do not change sign or one is 0 (the nearer to zero, ``a`` on a tie), else
+    Brent's method (:func:`~toptrack.integrate.scalar.brentq`, ``rtol = 4ε``, 100
+    iterations).  NaN where the Python search would raise (a NaN value inside, no
+    convergence): the caller runs it to say so."""
+    out = np.empty(1)
+    columns(edges, coef, ndeg, a, col, out)
+    fa = out[0]
+    columns(edges, coef, ndeg, b, col, out)
+    fb = out[0]
+    if fa == 0.0 or fb == 0.0 or (fa > 0.0) == (fb > 0.0) or math.isnan(fa) or math.isnan(fb):
+        return a if abs(fa) <= abs(fb) or math.isnan(fb) else b
+    w = np.empty(BRENT_WORK)
+    _brent_work(w, a, b, fa, fb, xtol, 4.0 * eps)
+    for _ in range(100):
+        if _brent_advance(w):
+            return float(w[1])
+        columns(edges, coef, ndeg, w[1], col, out)
+        if math.isnan(out[0]):
+            return nan
+        w[4] = out[0]
+    return nan
+
+
+@_jit
 def every_column(
     edges: FloatArray, coef: FloatArray, ndeg: IntArray, s: float, out: FloatArray
 ) -> None:

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..integrate.scalar import brentq
+from ..limits.approximation import _COMPILED_POINTS
 from ..limits.base import Coefficients, ProjectedLimits
 from .curves import compiled_kernel, safe_evaluate
 from .rows import acceleration_bounds, max_velocity, pair_max_velocity
@@ -124,6 +125,24 @@ def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | N
     return out
 
 
+def _mvc_values(limits: ProjectedLimits, points: list[float]) -> dict[float, tuple[float, float]]:
+    """The MVC's acceleration and velocity parts at each of ``points`` (as :func:`_mvc_at`
+    gives them): with the compiled MVC, which treats each point alone, in one call."""
+    out: dict[float, tuple[float, float]] = {}
+    if not points:
+        return out
+    ss = np.unique(np.array(points, dtype=float))
+    prof = boundary_profile(limits, ss)
+    if prof.compiled:
+        for x, acc, vel in zip(ss.tolist(), prof.mvc_acc.tolist(), prof.vlc.tolist(), strict=True):
+            out[x] = (acc, vel)
+        return out
+    for x in ss.tolist():
+        acc, vel, _, _ = _mvc_at(limits, x)
+        out[x] = (acc, vel)
+    return out
+
+
 def _mvc_at(limits: ProjectedLimits, s: float) -> tuple[float, float, tuple[int, int], int]:
     p = boundary_profile(limits, np.array([s]))
     return (
@@ -210,6 +229,30 @@ def _root(fn: Callable[[float], float], a: float, b: float, xtol: float) -> floa
     if fa == 0 or fb == 0 or (fa > 0) == (fb > 0) or math.isnan(fa) or math.isnan(fb):
         return a if abs(fa) <= abs(fb) or math.isnan(fb) else b
     return float(brentq(fn, a, b, xtol=xtol))
+
+
+def _column_root(
+    kernel: Any,
+    col: NDArray[np.int64] | None,
+    fn: Callable[[float], float],
+    i: int,
+    grid: FloatArray,
+    length: float,
+) -> float:
+    """:func:`_root` of ``fn``, the column ``col`` of the interpolants, between ``grid[i]``
+    and ``grid[i + 1]``: compiled (:func:`toptrack.solver.kernel.column_root`, the same
+    iterates) where the bracket is on the kernel's stretches, else (or where the search
+    fails) in Python."""
+    a, b = float(grid[i]), float(grid[i + 1])
+    xtol = 4 * _EPS * max(abs(a), length)
+    if kernel is not None and col is not None and kernel.edges[0] <= a and b <= kernel.edges[-1]:
+        from .kernel import column_root
+
+        compiled: Any = column_root
+        x = float(compiled(kernel.edges, kernel.coef, kernel.ndeg, col, a, b, xtol))
+        if not math.isnan(x):
+            return x
+    return _root(fn, a, b, xtol)
 
 
 def _bisect(keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> float:
@@ -525,6 +568,81 @@ def _knot_of_root(
     return None
 
 
+class _RootValues:
+    """The MVC at candidate singular points and the coefficients beside them
+    (:func:`_singular_points`): with a compiled kernel, computed for all candidates in a few
+    calls — the compiled MVC and the compiled evaluation at ≤ 32 points treat each point
+    alone, so the values are bitwise those of one call per point — else one call per point."""
+
+    def __init__(self, limits: ProjectedLimits, kernel: Any, h: float, cusps: list[float]):
+        self.limits, self.kernel, self.h, self.cusps = limits, kernel, h, cusps
+        self._mvc: dict[float, float] = {}
+        self._beside: dict[float, tuple[int, Coefficients]] = {}
+
+    def _stencil(self, root: float) -> tuple[int, FloatArray]:
+        """The side of the derivatives along the path and their points: central
+        differences, or one-sided (second order, away from it) beside a knot, where
+        b = M q″ + … jumps (not beside a cusp, whose own one-sided treatment the root's
+        curves join)."""
+        h, bps = self.h, self.limits.breakpoints
+        near = bps[np.abs(bps - root) < 2 * h]
+        beside_cusp = any(abs(root - x) < 2 * h for x in self.cusps)
+        side = 0 if beside_cusp or not near.size else (1 if root > near[0] else -1)
+        steps = np.array([0.0, 1.0, 2.0]) * side if side else np.array([-1.0, 0.0, 1.0])
+        return side, root + h * steps
+
+    def prepare(self, roots: list[float]) -> None:
+        """Compute the values of ``roots`` together (compiled kernel only)."""
+        k = self.kernel
+        if k is None or not roots:
+            return
+        ss = np.unique(np.array(roots, dtype=float))
+        prof = boundary_profile(self.limits, ss)
+        if prof.compiled:  # (else each root alone, as without the kernel)
+            self._mvc.update(zip(ss.tolist(), prof.value.tolist(), strict=True))
+        stencils = [self._stencil(float(x)) for x in ss]
+        per_call = _COMPILED_POINTS // 3
+        for i in range(0, ss.size, per_call):
+            chunk = stencils[i : i + per_call]
+            points = np.concatenate([p for _, p in chunk])
+            if not (k.edges[0] <= points.min() and points.max() <= k.edges[-1]):
+                continue  # (the compiled evaluation needs every point on the path)
+            co = safe_evaluate(self.limits, points)
+            for j, (x, (side, _)) in enumerate(zip(ss[i : i + per_call], chunk, strict=True)):
+                self._beside[float(x)] = (side, _rows_at(co, slice(3 * j, 3 * j + 3)))
+
+    def mvc(self, root: float) -> float:
+        """The MVC at ``root``."""
+        v = self._mvc.get(root)
+        if v is None:
+            v = float(boundary_profile(self.limits, np.array([root])).value[0])
+        return v
+
+    def beside(self, root: float) -> tuple[int, Coefficients]:
+        """The stencil's side and the coefficients at its three points."""
+        got = self._beside.get(root)
+        if got is None:
+            side, points = self._stencil(root)
+            got = (side, safe_evaluate(self.limits, points))
+        return got
+
+
+def _rows_at(co: Coefficients, points: slice) -> Coefficients:
+    """The coefficients of ``co`` at some of its points."""
+    return Coefficients(
+        co.a[points],
+        co.b[points],
+        co.c[points],
+        co.d[points],
+        co.lo[points],
+        co.hi[points],
+        co.e[points],
+        co.elo[points],
+        co.ehi[points],
+        co.ed[points],
+    )
+
+
 def _singular_points(
     limits: ProjectedLimits,
     grid: FloatArray,
@@ -561,6 +679,7 @@ def _singular_points(
     if bps.size:  # a row whose inertia changes sign across a knot (q′_j = 0 there)
         around = safe_evaluate(limits, np.concatenate([bps - h, bps + h]))
         a_lo, a_hi = around.a[: bps.size], around.a[bps.size :]
+    per_row: list[tuple[int, list[float], list[float]]] = []
     for k in range(limits.m):
         a = co.a[:, k]
         roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
@@ -575,7 +694,7 @@ def _singular_points(
             return float(safe_evaluate(limits, np.array([x])).a[0, k])
 
         off_knot = [
-            _root(a_k, float(grid[i]), float(grid[i + 1]), 4 * _EPS * max(abs(grid[i]), length))
+            _column_root(kernel, cols[k] if kernel is not None else None, a_k, i, grid, length)
             for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]
         ]
         roots += off_knot
@@ -585,6 +704,13 @@ def _singular_points(
             big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound[k], 1e-300)
             at_knots = [float(x) for x in bps[flips & (big > noise)]]
             roots += at_knots  # (after the roots beside knots: see below)
+        per_row.append((k, roots, at_knots))
+    # the MVC and the coefficients beside each root, for all rows' roots at once
+    values = _RootValues(limits, kernel, h, cusps)
+    values.prepare(
+        [r for _, roots, _ in per_row for r in roots if s_start + 2 * h < r < s_end - 2 * h]
+    )
+    for k, roots, at_knots in per_row:
         found: list[float] = []  # roots off a knot that are singular points
         done_knots: list[float] = []  # knots whose one-sided singular points are made
         for root in roots:
@@ -605,18 +731,10 @@ def _singular_points(
                 if point is not None:
                     out.append(point)
                 continue
-            prof = boundary_profile(limits, np.array([root]))
-            v = float(prof.value[0])
+            v = values.mvc(root)
             if not (np.isfinite(v) and v > 0):
                 continue
-            # the derivatives along the path: central differences, or one-sided (second
-            # order, away from it) beside a knot, where b = M q″ + … jumps (not beside a
-            # cusp, whose own one-sided treatment the root's curves join)
-            near = limits.breakpoints[np.abs(limits.breakpoints - root) < 2 * h]
-            beside_cusp = any(abs(root - x) < 2 * h for x in cusps)
-            side = 0 if beside_cusp or not near.size else (1 if root > near[0] else -1)
-            steps = np.array([0.0, 1.0, 2.0]) * side if side else np.array([-1.0, 0.0, 1.0])
-            c3 = safe_evaluate(limits, root + h * steps)
+            side, c3 = values.beside(root)
             at = 0 if side else 1
             # the MVC there must be the row's own static bound, b v² + d v + c = lo or hi
             b1, c1, d1 = float(c3.b[at, k]), float(c3.c[at, k]), float(c3.d[at, k])
@@ -670,17 +788,31 @@ def find_switch_points(
     out: list[SwitchPoint] = []
     h = 1e-6 * length
 
+    pending: list[tuple[float, str, str]] = []
+
     def add(s: float, kind: str, detail: str = "") -> None:
-        if not s_start < s < s_end:
-            return
-        acc, vel, _, _ = _mvc_at(limits, s)
-        value = min(acc, vel)
-        if kind == "breakpoint":  # the MVC may jump: the lower of its one-sided values
-            for side in (np.nextafter(s, -np.inf), np.nextafter(s, np.inf)):
-                acc, vel, _, _ = _mvc_at(limits, float(side))
-                value = min(value, acc, vel)
-        if np.isfinite(value) and value > 0:
-            out.append(SwitchPoint(s, value, kind, detail))
+        if s_start < s < s_end:
+            pending.append((s, kind, detail))
+
+    def made() -> list[SwitchPoint]:
+        """The candidates with the MVC at them (at a breakpoint, where the MVC may jump,
+        the lower of its one-sided values), and positive there."""
+        points = [s for s, _, _ in pending] + [
+            float(np.nextafter(s, side))
+            for s, kind, _ in pending
+            if kind == "breakpoint"
+            for side in (-np.inf, np.inf)
+        ]
+        mvc = _mvc_values(limits, points)
+        done = []
+        for s, kind, detail in pending:
+            value = min(mvc[s])
+            if kind == "breakpoint":
+                for side in (-np.inf, np.inf):
+                    value = min(value, *mvc[float(np.nextafter(s, side))])
+            if np.isfinite(value) and value > 0:
+                done.append(SwitchPoint(s, value, kind, detail))
+        return done
 
     acc_binding = prof.mvc_acc < prof.vlc
     # tangent points of the acceleration MVC (within stretches set by one pair of rows)
@@ -798,6 +930,7 @@ def find_switch_points(
             add(root, "velocity")
     for bp in limits.breakpoints:
         add(float(bp), "breakpoint")
+    out += made()
     out += _singular_points(limits, grid, s_start, s_end, cusps)
     # at coinciding candidates keep the singular one (it carries the crossing slope), then a
     # breakpoint (it carries the lower of the MVC's one-sided values, where a candidate found
