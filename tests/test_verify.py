@@ -255,3 +255,19 @@ def test_the_integrator_announces_the_stage_times_it_calls_at() -> None:
     assert len(told.announced) == VERNER98.stages
     assert told.called == plain.called and set(told.called) <= set(told.announced)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_the_configuration_alone_is_the_evaluated_motions() -> None:
+    """``Trajectory.configuration`` (the simulation's planned ``q`` at every accepted step,
+    all stretches at once) is bitwise the ``q`` of ``Trajectory.evaluate`` at the same times
+    — also on a path with a stop, where the motion switches pieces, and after the end."""
+    from models import random_arm
+    from toptrack.path.explicit import LinearPath
+
+    system, lim = random_arm(2, 5)
+    path = LinearPath(np.array([[0.0, 0.0], [0.5, 0.2], [0.1, 0.6]]))
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit(lim["torque"])]))
+    t = np.concatenate([np.linspace(0.0, sol.duration, 997), [sol.duration + 0.1]])
+    q = sol.trajectory.configuration(t)
+    assert np.array_equal(q, sol.trajectory.evaluate(t).q)
+    assert np.array_equal(q[-1], path.q_end)

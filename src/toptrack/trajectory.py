@@ -139,6 +139,12 @@ class Trajectory:
         )
         return samples, rnea, dq
 
+    def configuration(self, t: ArrayLike) -> FloatArray:
+        """The configuration ``q(t)`` alone (``(N, n)``, coordinate units): the ``q`` of
+        :meth:`evaluate`, without the velocities' and forces' work."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        return self._path_at(tt, self.time_law.evaluate(tt)[0])[0]
+
     def tangent(self, t: ArrayLike) -> FloatArray:
         """The path tangent ``q′`` at times ``t`` (``(N, n)``; the direction the motion moves
         in, defined at rest points too)."""

@@ -457,7 +457,6 @@ def simulate(
 
     state = np.concatenate([q0, qd_start])
     max_resid = 0.0
-    max_dev = 0.0
     segments = trajectory.time_law.segments
     stretches: list[list[int]] = []
     for k, seg in enumerate(segments):
@@ -473,6 +472,8 @@ def simulate(
     all_segments = [k for st in stretches for k in st]
     for piece in _control_pieces(trajectory, all_segments, drives is not None, rtol):
         by_segment.setdefault(piece[2], []).append(piece)
+    at: list[float] = []  # every accepted step's end (trajectory time) and state
+    visited: list[FloatArray] = []
     for stretch in stretches:
         origin = segments[stretch[0]].t_start
         length = segments[stretch[-1]].t_end - origin
@@ -489,13 +490,15 @@ def simulate(
                 states.append(stepper.y.copy())
         except IntegrationFailure:
             return SimulationReport(math.inf, math.inf, math.inf, math.inf, rtol)
-        ys = np.array(states)
-        planned = trajectory.evaluate(origin + np.array(times))
-        max_dev = max(max_dev, float(np.max(np.linalg.norm(ys[:, :n] - planned.q, axis=1))))
-        res = path.residual(ys[:, :n])
-        if res.size:
-            max_resid = max(max_resid, float(np.max(np.abs(res))))
+        at += (origin + np.array(times)).tolist()
+        visited += states
         state = states[-1]
+    # the deviation from the planned motion and the path residual at every accepted step
+    ys = np.array(visited)[:, :n]
+    max_dev = float(np.max(np.linalg.norm(ys - trajectory.configuration(np.array(at)), axis=1)))
+    res = path.residual(ys)
+    if res.size:
+        max_resid = float(np.max(np.abs(res)))
     return SimulationReport(
         max_path_residual=max_resid,
         max_deviation=max_dev,
