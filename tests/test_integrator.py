@@ -82,3 +82,25 @@ def test_truncated_step_restarts_from_same_start() -> None:
     assert short.t1 == 0.3
     assert short.y1[0] == step.exact(0.3)[0]
     assert abs(short.y1[0] - math.tan(0.3)) < 1e-11
+
+
+def test_dense_output_on_and_beside_an_anchor() -> None:
+    """The barycentric formula at a time on an anchor, or a subnormal away from one (where
+    its weights, the inverse distances, overflow), gives the anchor's value — the
+    interpolant's there to round-off — without a warning, for one time and for many; at
+    other times the same value one by one as all at once."""
+    import warnings
+
+    from toptrack.integrate.rk import DENSE_NODES, barycentric
+
+    values = np.vstack([np.cos(3 * DENSE_NODES), np.exp(DENSE_NODES)])
+    t = np.array([1e-320, 0.0, DENSE_NODES[8], 0.123, 1.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        many = barycentric(values, 0.0, 1.0, t)
+        one = np.column_stack([barycentric(values, 0.0, 1.0, float(x)) for x in t])
+    assert np.array_equal(many[:, :3], values[:, [0, 0, 8]]) and np.array_equal(
+        many[:, 4], values[:, 16]
+    )
+    np.testing.assert_allclose(many, one, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(many[:, 3], [np.cos(0.369), np.exp(0.123)], rtol=1e-12)

@@ -710,8 +710,9 @@ def test_singular_point_values_batched_equal_one_root_at_a_time(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """The singular-point search takes the MVC and the coefficients beside every root of
-    every a_k in a few compiled calls (``switch_points._RootValues.prepare``): the same
-    switch points, bitwise, as one call per root (its independent form: without the batch),
+    every a_k in a few compiled calls (``switch_points._RootValues.prepare``), and every
+    candidate's MVC in one (``_mvc_values``): the same switch points, bitwise, as one call per
+    root and per candidate (the independent form: without the batches),
     on a PCHIP arm with singular points beside knots and an arm whose a_k have many roots."""
     from models import random_arm
     from toptrack.solver import switch_points as sp
@@ -733,6 +734,11 @@ def test_singular_point_values_batched_equal_one_root_at_a_time(
         batched = sp.find_switch_points(cheb, path.s_start, path.s_end)
         with monkeypatch.context() as mp:
             mp.setattr(sp._RootValues, "prepare", lambda self, roots: None)
+            mp.setattr(
+                sp,
+                "_mvc_values",
+                lambda limits, points: {x: sp._mvc_at(limits, x)[:2] for x in points},
+            )
             alone = sp.find_switch_points(cheb, path.s_start, path.s_end)
         assert [(p.s, p.sd, p.kind, p.sdd, p.side) for p in batched] == [
             (p.s, p.sd, p.kind, p.sdd, p.side) for p in alone

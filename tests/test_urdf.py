@@ -14,7 +14,6 @@ Expected values:
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -354,17 +353,23 @@ def test_batched_inverse_dynamics_is_pinocchios_rnea_state_by_state(name: str) -
     rng = np.random.default_rng(11)
     q, v, a = (rng.uniform(-2, 2, (3 * pin_batch.MIN_BATCH, system.n)) for _ in range(3))
     lib = pin_batch._openmp(pin)
-    if sys.platform.startswith("linux"):  # (the batch is used here: CI runs on Linux)
-        assert lib is not None
+    maps = FilePath("/proc/self/maps")
+    if maps.exists() and "libgomp.so" in maps.read_text() and hasattr(pin, "rneaInParallel"):
+        assert lib is not None  # (GNU OpenMP in the process: the batch must be used)
     before = pin.omp_get_max_threads()
-    if lib is not None:
-        lib.omp_set_num_threads(before + 3)  # an unusual count, to see it is kept
+    if lib is not None:  # unusual settings, to see they are kept
+        dynamic = lib.omp_get_dynamic()
+        lib.omp_set_num_threads(before + 3)
+        lib.omp_set_dynamic(1 - dynamic)
     try:
         batched = system.inverse_dynamics(q, v, a)
         assert pin.omp_get_max_threads() == (before + 3 if lib is not None else before)
+        if lib is not None:
+            assert lib.omp_get_dynamic() == 1 - dynamic
     finally:
         if lib is not None:
             lib.omp_set_num_threads(before)
+            lib.omp_set_dynamic(dynamic)
     assert np.array_equal(batched, _rnea_each(system, q, v, a))
     assert np.array_equal(
         system.inverse_dynamics(
@@ -372,6 +377,8 @@ def test_batched_inverse_dynamics_is_pinocchios_rnea_state_by_state(name: str) -
         ),
         batched.reshape(3, -1, system.n),
     )
+    with pytest.raises(ValueError):  # (a wrong joint count is an error, batched or not)
+        system.inverse_dynamics(q[:, :3], v[:, :3], a[:, :3])
     many = system.path_coefficients(q, v, a)
     for i in range(0, len(q), 7):
         one = system.path_coefficients(q[i : i + 1], v[i : i + 1], a[i : i + 1])

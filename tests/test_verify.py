@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -220,11 +222,49 @@ def test_simulation_controls_of_a_steps_stages_at_once_equal_one_at_a_time(paper
         scale = np.max(np.abs(alone), axis=1, keepdims=True)
         assert np.max(np.abs(together - alone) / scale) < 1e-14
     assert np.array_equal(controls.many(anchors), np.column_stack([controls(x) for x in anchors]))
-    # a sub-interval evaluated directly: the trajectory's own values there
+    # a sub-interval evaluated directly: there as time by time (the trajectory's own values)
     start, width, segment, _ = pieces[2]
     direct = _Controls(traj, segments, False, 1e-12, [*pieces[:2], (start, width, segment, None)])
-    t = start + width * np.array([0.1, 0.5, 0.9])
-    np.testing.assert_allclose(direct.many(t), direct.direct(t, segment), rtol=0, atol=0)
+    t = np.concatenate([start + width * np.array([0.1, 0.5, 0.9]), inside[:5]])
+    alone = np.column_stack([direct(float(x)) for x in t])
+    assert np.max(np.abs(direct.many(t) - alone) / np.max(np.abs(alone), axis=1)[:, None]) < 1e-14
+    # within a subnormal of an anchor: no warning, the values of one time at a time
+    assert pieces[0][0] == 0.0  # (a subnormal away from its first anchor)
+    near = np.array([1e-320, pieces[1][0] + 0.3 * pieces[1][1]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = controls.many(near)
+        alone = np.column_stack([controls(float(x)) for x in near])
+    assert np.array_equal(got, alone) and np.array_equal(got[:, 0], pieces[0][3][:, 0])
+
+
+def test_the_simulation_takes_its_stage_controls_from_the_announced_batch(
+    paper_solutions, monkeypatch: pytest.MonkeyPatch
+) -> None:  # type: ignore[no-untyped-def]
+    """With toptrack's Verner stepper the simulation's right-hand side finds every stage's
+    controls in the batch the step announced: the one-time-at-a-time interpolation runs
+    only for the starting-step estimates (two per stretch), not per stage."""
+    from toptrack import verify
+
+    sol = paper_solutions["b"]
+    calls = {"one": 0, "rhs": 0}
+    one, rhs = verify._Controls.__call__, verify._StretchRhs.__call__
+
+    def counted_one(self, t):  # type: ignore[no-untyped-def]
+        calls["one"] += 1
+        return one(self, t)
+
+    def counted_rhs(self, tau, y):  # type: ignore[no-untyped-def]
+        calls["rhs"] += 1
+        return rhs(self, tau, y)
+
+    monkeypatch.setattr(verify._Controls, "__call__", counted_one)
+    monkeypatch.setattr(verify._StretchRhs, "__call__", counted_rhs)
+    p = sol.problem
+    report = simulate(p.system, p.path, sol.trajectory)
+    stretches = len({id(sg.rhs) for sg in sol.trajectory.time_law.segments})
+    assert calls["rhs"] > 10 * stretches and calls["one"] <= 2 * stretches
+    assert report.max_deviation < 1e-8
 
 
 def test_the_integrator_announces_the_stage_times_it_calls_at() -> None:

@@ -142,14 +142,16 @@ class Trajectory:
     def configuration(self, t: ArrayLike) -> FloatArray:
         """The configuration ``q(t)`` alone (``(N, n)``, coordinate units): the ``q`` of
         :meth:`evaluate`, without the velocities' and forces' work."""
-        tt = np.atleast_1d(np.asarray(t, dtype=float))
-        return self._path_at(tt, self.time_law.evaluate(tt)[0])[0]
+        return self._on_path(t)[0]
 
     def tangent(self, t: ArrayLike) -> FloatArray:
         """The path tangent ``q′`` at times ``t`` (``(N, n)``; the direction the motion moves
         in, defined at rest points too)."""
+        return self._on_path(t)[1]
+
+    def _on_path(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         tt = np.atleast_1d(np.asarray(t, dtype=float))
-        return self._path_at(tt, self.time_law.evaluate(tt)[0])[1]
+        return self._path_at(tt, self.time_law.evaluate(tt)[0])
 
     def _path_at(
         self, t: FloatArray, s: FloatArray, segment: Segments = None

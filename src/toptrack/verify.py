@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .integrate.rk import (
+    ANCHOR_NEAR,
     DENSE_NODES,
     DENSE_WEIGHTS,
     IntegrationFailure,
@@ -315,10 +316,9 @@ class _Controls:
         # every interpolated sub-interval's table, start and width, for :meth:`many`
         self._start_array = np.array(self._starts)
         self._widths = np.array([p[1] for p in self._pieces])
-        self._all_tables = all(p[3] is not None for p in self._pieces)
         self._tables = (
             np.stack([cast(FloatArray, p[3]) for p in self._pieces])
-            if self._all_tables and self._pieces
+            if self._pieces and all(p[3] is not None for p in self._pieces)
             else None
         )
 
@@ -346,15 +346,19 @@ class _Controls:
         return barycentric(table, start, width, t)
 
     def many(self, t: FloatArray) -> FloatArray:
-        """Controls and planned ``q̇`` at the times ``t`` (``(2n, N)``): each on the
+        """Controls and planned ``q̇`` at the times ``t`` (1-D; ``(2n, N)``): each on the
         sub-interval :meth:`__call__` takes it on, by the barycentric formula of
-        :func:`~toptrack.integrate.rk.barycentric` for all of them at once (the same values
-        to round-off; at an anchor, or on a directly evaluated sub-interval, as there)."""
+        :func:`~toptrack.integrate.rk.barycentric` with each time's own table, for all of
+        them at once (the same values to round-off; on or beside an anchor its value; on a
+        directly evaluated sub-interval, or far outside, sub-interval by sub-interval as
+        there)."""
         which = np.maximum(np.searchsorted(self._start_array, t, side="right") - 1, 0)
         if self._tables is not None:
             theta = (t - self._start_array[which]) / self._widths[which]
             diff = theta[:, None] - DENSE_NODES[None, :]
-            rows, cols = np.nonzero(diff == 0.0)  # (times on an anchor: its value)
+            # times on an anchor or within ANCHOR_NEAR of one: its value, as barycentric()
+            rows = np.flatnonzero((np.abs(diff) < ANCHOR_NEAR).any(axis=1))
+            cols = np.argmin(np.abs(diff[rows]), axis=1)
             diff[rows] = 1.0
             weights = DENSE_WEIGHTS[None, :] / diff
             den = weights.sum(axis=1)
@@ -494,11 +498,14 @@ def simulate(
         visited += states
         state = states[-1]
     # the deviation from the planned motion and the path residual at every accepted step
-    ys = np.array(visited)[:, :n]
-    max_dev = float(np.max(np.linalg.norm(ys - trajectory.configuration(np.array(at)), axis=1)))
-    res = path.residual(ys)
-    if res.size:
-        max_resid = float(np.max(np.abs(res)))
+    max_dev = 0.0
+    if visited:
+        ys = np.array(visited)[:, :n]
+        planned = trajectory.configuration(np.array(at))
+        max_dev = float(np.max(np.linalg.norm(ys - planned, axis=1)))
+        res = path.residual(ys)
+        if res.size:
+            max_resid = float(np.max(np.abs(res)))
     return SimulationReport(
         max_path_residual=max_resid,
         max_deviation=max_dev,

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from .tableaus import VERNER98, Tableau
 
 __all__ = [
+    "ANCHOR_NEAR",
     "DENSE_NODES",
     "DENSE_WEIGHTS",
     "DOP853Stepper",
@@ -55,6 +56,10 @@ DENSE_NODES = _CHEB
 """The 17 Chebyshev–Lobatto points of ``[0, 1]`` that :func:`barycentric` interpolates at."""
 DENSE_WEIGHTS = _CHEB_W
 """Their barycentric weights."""
+ANCHOR_NEAR = 1e-150
+"""A time this close to an anchor (in units of the step) takes the anchor's value: the
+interpolant's to round-off, where the barycentric weights (the inverse distances) would
+overflow."""
 
 
 class IntegrationFailure(RuntimeError):
@@ -81,12 +86,12 @@ def rk_step(
     c = tableau.c
     hh = np.asarray(h, dtype=float)
     announce = getattr(fun, "stage_times", None)
-    if announce is not None and hh.ndim == 0:
-        announce(t + c * hh)
     k = np.empty((tableau.stages, *y.shape))
     flat = k.reshape(tableau.stages, -1)
     # a stage may be non-finite (a singular right-hand side): the step is then rejected
     with np.errstate(invalid="ignore", over="ignore"):
+        if announce is not None and hh.ndim == 0:
+            announce(t + c * hh)
         k[0] = fun(t, y)
         for i, (nz, row) in enumerate(tableau.stage_rows, start=1):
             incr = (row @ flat[nz]).reshape(y.shape)
@@ -103,8 +108,8 @@ def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatA
     scalar = tt.ndim == 0
     if scalar:  # (one time: the same formula without the vectorization, called per stage)
         diff1 = (float(tt) - t0) / h - _CHEB
-        if not diff1.all():  # (on an anchor)
-            return np.array(values[:, np.flatnonzero(diff1 == 0.0)[0]], dtype=float)
+        if not diff1.all() or (np.abs(diff1) < ANCHOR_NEAR).any():  # (on or at an anchor)
+            return np.array(values[:, int(np.argmin(np.abs(diff1)))], dtype=float)
         w = _CHEB_W / diff1
         den = w.sum()
         if den == 0.0:  # (far outside the step the denominator can vanish)
@@ -113,17 +118,21 @@ def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatA
         return np.asarray((values @ w) / den, dtype=float)
     theta = np.atleast_1d((tt - t0) / h)
     diff = theta[:, None] - _CHEB[None, :]
-    exact_hit = diff == 0.0
-    if theta.ndim == 1 and not exact_hit.any():  # (the usual case, without errstate's cost)
+    # the usual case, without errstate's cost: no time on an anchor or within ANCHOR_NEAR of
+    # one (where the weights would overflow); the same arithmetic as below
+    near = np.abs(diff) < ANCHOR_NEAR
+    if theta.ndim == 1 and not near.any():
         weights = _CHEB_W[None, :] / diff
         den = weights.sum(axis=1)
         if den.all():
             return np.asarray((values @ weights.T) / den, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         weights = _CHEB_W[None, :] / diff
         out = (values @ weights.T) / weights.sum(axis=1)
-    rows, cols = np.nonzero(exact_hit)
+    # on an anchor, or within ANCHOR_NEAR of one: its value (the interpolant's, to round-off)
+    rows = np.flatnonzero(near.any(axis=-1).ravel())
     if rows.size:
+        cols = np.argmin(np.abs(diff.reshape(-1, _CHEB.size)[rows]), axis=1)
         out[:, rows] = values[:, cols]
     return np.asarray(out[:, 0] if scalar else out, dtype=float)
 

@@ -601,7 +601,7 @@ class _RootValues:
         if prof.compiled:  # (else each root alone, as without the kernel)
             self._mvc.update(zip(ss.tolist(), prof.value.tolist(), strict=True))
         stencils = [self._stencil(float(x)) for x in ss]
-        per_call = _COMPILED_POINTS // 3
+        per_call = max(_COMPILED_POINTS // 3, 1)  # (three points a root)
         for i in range(0, ss.size, per_call):
             chunk = stencils[i : i + per_call]
             points = np.concatenate([p for _, p in chunk])

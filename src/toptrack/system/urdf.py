@@ -167,16 +167,24 @@ class UrdfSystem(System):
         qq = np.asarray(q, dtype=float)
         if self._simple:
             return qq
-        out = np.empty(self.model.nq)
+        out: FloatArray = self._configurations(qq[None, :])[0]
+        return out
+
+    def _configurations(self, q: FloatArray) -> FloatArray:
+        """:meth:`pin_configuration` of each row of ``q`` (``(N, n)`` → ``(N, nq)``): a
+        continuous joint's angle as its cosine and sine."""
+        if self._simple:
+            return q
+        out = np.empty((q.shape[0], self.model.nq))
         cont = dict(self._continuous)
         for jid in range(1, self.model.njoints):
             joint = self.model.joints[jid]
             iv = joint.idx_v
             if iv in cont:
-                out[joint.idx_q] = np.cos(qq[iv])
-                out[joint.idx_q + 1] = np.sin(qq[iv])
+                out[:, joint.idx_q] = np.cos(q[:, iv])
+                out[:, joint.idx_q + 1] = np.sin(q[:, iv])
             else:
-                out[joint.idx_q] = qq[iv]
+                out[:, joint.idx_q] = q[:, iv]
         return out
 
     @property
@@ -254,42 +262,33 @@ class UrdfSystem(System):
 
         return self._each(one, q, v)
 
-    def _configurations(self, q: FloatArray) -> FloatArray:
-        """:meth:`pin_configuration` of each row of ``q`` (``(N, n)`` → ``(N, nq)``)."""
-        if self._simple:
-            return q
-        out = np.empty((q.shape[0], self.model.nq))
-        cont = dict(self._continuous)
-        for jid in range(1, self.model.njoints):
-            joint = self.model.joints[jid]
-            iv = joint.idx_v
-            if iv in cont:
-                out[:, joint.idx_q] = np.cos(q[:, iv])
-                out[:, joint.idx_q + 1] = np.sin(q[:, iv])
-            else:
-                out[:, joint.idx_q] = q[:, iv]
-        return out
-
-    def _rnea_rows(self, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray | None:
-        """RNEA of each row of ``(N, n)`` arrays in one batched call
-        (:func:`toptrack.system.pin_batch.rnea_columns`; ``None``: not available, or too few
-        rows — loop over them instead)."""
-        if q.shape[0] < MIN_BATCH:
+    def _rnea_rows(
+        self, q: FloatArray, *motions: tuple[FloatArray, FloatArray]
+    ) -> list[FloatArray] | None:
+        """RNEA of each row of ``q`` (``(N, n)``) with each ``(q̇, q̈)`` of ``motions`` (rows
+        of ``(N, n)`` arrays), batched (:func:`toptrack.system.pin_batch.rnea_columns`);
+        ``None``: not available, too few rows, or not ``n`` columns — loop over them
+        instead (the loop also reports a wrong shape)."""
+        count = q.shape[0]
+        if count < MIN_BATCH or any(x.shape != (count, self.n) for m in motions for x in m):
             return None
-        out = np.empty((q.shape[0], self.n))
+        if q.shape != (count, self.n):
+            return None
+        outs = [np.empty((count, self.n)) for _ in motions]
         qp = self._configurations(q)
-        done = rnea_columns(self._pin, self.model, qp.T, v.T, a.T, out.T)
-        return out if done else None
+        jobs = [(v.T, a.T, out.T) for (v, a), out in zip(motions, outs, strict=True)]
+        return outs if rnea_columns(self._pin, self.model, qp.T, jobs) else None
 
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
         """``τ = RNEA(q, q̇, q̈)``."""
         pin, model, data = self._pin, self.model, self.data
         arrays = [np.asarray(x, dtype=float) for x in (q, v, a)]
-        if arrays[0].ndim > 1 and arrays[0].shape == arrays[1].shape == arrays[2].shape:
+        shape = arrays[0].shape
+        if len(shape) > 1 and shape[-1] == self.n and shape == arrays[1].shape == arrays[2].shape:
             flat = [x.reshape(-1, self.n) for x in arrays]
-            batch = self._rnea_rows(*flat)
+            batch = self._rnea_rows(flat[0], (flat[1], flat[2]))
             if batch is not None:
-                return batch.reshape(arrays[0].shape)
+                return batch[0].reshape(shape)
         rnea = pin.rnea
         if self._simple:
             return self._each(lambda x, w, y: rnea(model, data, x, w, y), q, v, a)
@@ -320,11 +319,10 @@ class UrdfSystem(System):
         qq, d1s, d2s = (np.asarray(x, dtype=float) for x in (q, dq, ddq))
         lead = qq.shape[:-1]
         flat = [x.reshape(-1, self.n) for x in (qq, d1s, d2s)]
-        g = self._rnea_rows(flat[0], np.zeros_like(flat[1]), np.zeros_like(flat[1]))
-        if g is not None:  # (batched: RNEA(q, 0, 0) is g, bitwise, tests/test_urdf.py)
-            a = self._rnea_rows(flat[0], np.zeros_like(flat[1]), flat[1])
-            b = self._rnea_rows(flat[0], flat[1], flat[2])
-            assert a is not None and b is not None
+        rest = np.zeros_like(flat[1])
+        batch = self._rnea_rows(flat[0], (rest, rest), (rest, flat[1]), (flat[1], flat[2]))
+        if batch is not None:  # (RNEA(q, 0, 0) is g, bitwise: tests/test_urdf.py)
+            g, a, b = batch
             a -= g
             b -= g
             return a.reshape(*lead, self.n), b.reshape(*lead, self.n), g.reshape(*lead, self.n)
