@@ -552,29 +552,44 @@ class FrameEquations(ImplicitEquations):
         angular = (2 * x * y * (dx * dx - dy * dy) + 2 * (y * y - x * x) * dx * dy) / (rho2 * rho2)
         return np.array([0.0, radial, angular])
 
-    def _assemble(
-        self, geo: FloatArray, rot: FloatArray | None, extra: FloatArray | None
-    ) -> FloatArray:
-        parts = [geo[:2]]
-        if rot is not None:
-            parts.append(rot)
-        if extra is not None:
-            parts.append(extra)
-        parts.append(geo[2:])
-        return np.concatenate(parts, axis=0)
+    def _layout(self) -> tuple[slice, slice, int]:
+        """Where a row of ``values`` (and of ``jacobian`` and ``second``) takes the
+        orientation rows, the extra equations and ``σ``: the two geometric rows come first,
+        ``σ`` last."""
+        k = 2 + (3 if self.orientation == "fixed" else 0)
+        extra = 0 if self._extra is None else self.n - 1 - k
+        return slice(2, k), slice(k, k + extra), k + extra
 
     def values(self, q: ArrayLike) -> FloatArray:
         pin = _pinocchio()
         flat, lead = self._flat(q)
         extra = self._extra[0](flat) if self._extra is not None else None
         out = np.empty((len(flat), self.n))
+        rot_rows, extra_rows, last = self._layout()
+        fixed, line = self.orientation == "fixed", self.kind == "line"
+        model, data, frame, oMf = self.model, self.data, self.frame_id, self.data.oMf
+        kinematics, log3 = pin.framesForwardKinematics, pin.log3
+        r0t, p0, basis, direction = self.R0.T, getattr(self, "p0", None), None, None
+        if line:
+            basis, direction = self._basis, self.line_direction
+        # (each point: the arithmetic of _geometry_values, written into its row in place)
         for i, qi in enumerate(flat):
-            p, rot = self._placement(qi)
-            out[i] = self._assemble(
-                self._geometry_values(p),
-                np.asarray(pin.log3(self.R0.T @ rot)) if self.orientation == "fixed" else None,
-                None if extra is None else extra[i],
-            )
+            kinematics(model, data, qi)
+            placement = oMf[frame]
+            p = placement.translation
+            row = out[i]
+            if line:
+                rel = p - p0
+                row[:2] = basis @ rel
+                row[last] = float(direction @ rel)
+            else:
+                geo = self._geometry_values(p)
+                row[:2] = geo[:2]
+                row[last] = geo[2]
+            if fixed:
+                row[rot_rows] = log3(r0t @ placement.rotation)
+            if extra is not None:
+                row[extra_rows] = extra[i]
         return out.reshape(*lead, self.n)
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
@@ -582,22 +597,28 @@ class FrameEquations(ImplicitEquations):
         flat, lead = self._flat(q)
         extra = self._extra[1](flat) if self._extra is not None else None
         out = np.empty((len(flat), self.n, self.n))
+        rot_rows, extra_rows, last = self._layout()
+        fixed, line = self.orientation == "fixed", self.kind == "line"
+        model, data, frame, oMf = self.model, self.data, self.frame_id, self.data.oMf
+        joints, frames = pin.computeJointJacobians, pin.updateFramePlacements
+        frame_jacobian, jlog3 = pin.getFrameJacobian, pin.Jlog3
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        r0t = self.R0.T
         for i, qi in enumerate(flat):
-            pin.computeJointJacobians(self.model, self.data, qi)
-            pin.updateFramePlacements(self.model, self.data)
-            placement = self.data.oMf[self.frame_id]
-            p, rot = np.asarray(placement.translation), np.asarray(placement.rotation)
-            jac = np.asarray(
-                pin.getFrameJacobian(
-                    self.model, self.data, self.frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-                )
-            )
-            geo = self._geometry_gradients(p) @ jac[:3]
-            rows = None
-            if self.orientation == "fixed":
+            joints(model, data, qi)
+            frames(model, data)
+            placement = oMf[frame]
+            p, rot = placement.translation, placement.rotation
+            jac = frame_jacobian(model, data, frame, world)
+            geo = (self._line_gradients if line else self._geometry_gradients(p)) @ jac[:3]
+            row = out[i]
+            row[:2] = geo[:2]
+            row[last] = geo[2]
+            if fixed:
                 # body angular Jacobian Rᵀ J_ω(world), mapped by Jlog3 (= I on the path)
-                rows = np.asarray(pin.Jlog3(self.R0.T @ rot)) @ (rot.T @ jac[3:])
-            out[i] = self._assemble(geo, rows, None if extra is None else extra[i])
+                row[rot_rows] = jlog3(r0t @ rot) @ (rot.T @ jac[3:])
+            if extra is not None:
+                row[extra_rows] = extra[i]
         return out.reshape(*lead, self.n, self.n)
 
     def second(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
@@ -606,29 +627,31 @@ class FrameEquations(ImplicitEquations):
         vv = np.broadcast_to(np.asarray(v, dtype=float), (*lead, self.n)).reshape(-1, self.n)
         extra = self._extra[2](flat, vv) if self._extra is not None else None
         out = np.empty((len(flat), self.n))
+        rot_rows, extra_rows, last = self._layout()
+        fixed, line = self.orientation == "fixed", self.kind == "line"
+        model, data, frame, oMf = self.model, self.data, self.frame_id, self.data.oMf
+        kinematics, frames = pin.forwardKinematics, pin.updateFramePlacements
+        velocity, classical = pin.getFrameVelocity, pin.getFrameClassicalAcceleration
+        acceleration = pin.getFrameAcceleration
+        world, local = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED, pin.ReferenceFrame.LOCAL
         zero = np.zeros(self.n)
-        local_world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for i, (qi, vi) in enumerate(zip(flat, vv, strict=True)):
-            pin.forwardKinematics(self.model, self.data, qi, vi, zero)
-            pin.updateFramePlacements(self.model, self.data)
-            p = np.asarray(self.data.oMf[self.frame_id].translation)
-            dp = np.asarray(
-                pin.getFrameVelocity(self.model, self.data, self.frame_id, local_world).linear
-            )
-            ddp = np.asarray(
-                pin.getFrameClassicalAcceleration(
-                    self.model, self.data, self.frame_id, local_world
-                ).linear
-            )
-            geo = self._geometry_gradients(p) @ ddp + self._geometry_curvature(p, dp)
-            rows = None
-            if self.orientation == "fixed":
-                rows = np.asarray(
-                    pin.getFrameAcceleration(
-                        self.model, self.data, self.frame_id, pin.ReferenceFrame.LOCAL
-                    ).angular
-                )
-            out[i] = self._assemble(geo, rows, None if extra is None else extra[i])
+            kinematics(model, data, qi, vi, zero)
+            frames(model, data)
+            ddp = classical(model, data, frame, world).linear
+            if line:  # (∇g constant, no curvature term: _geometry_curvature is 0)
+                geo = self._line_gradients @ ddp + np.zeros(3)
+            else:
+                p = oMf[frame].translation
+                dp = velocity(model, data, frame, world).linear
+                geo = self._geometry_gradients(p) @ ddp + self._geometry_curvature(p, dp)
+            row = out[i]
+            row[:2] = geo[:2]
+            row[last] = geo[2]
+            if fixed:
+                row[rot_rows] = acceleration(model, data, frame, local).angular
+            if extra is not None:
+                row[extra_rows] = extra[i]
         return out.reshape(*lead, self.n)
 
     # -- reporting --------------------------------------------------------------------------
@@ -650,15 +673,21 @@ class FrameEquations(ImplicitEquations):
         flat, lead = self._flat(q)
         pos = np.empty(len(flat))
         rot = np.zeros(len(flat))
+        fixed, line = self.orientation == "fixed", self.kind == "line"
+        model, data, frame, oMf = self.model, self.data, self.frame_id, self.data.oMf
+        kinematics, log3, norm = pin.framesForwardKinematics, pin.log3, np.linalg.norm
+        r0t = self.R0.T
         for i, qi in enumerate(flat):
-            p, r = self._placement(qi)
-            if self.kind == "line":
-                pos[i] = float(np.linalg.norm(self._basis @ (p - self.p0)))
+            kinematics(model, data, qi)
+            placement = oMf[frame]
+            p = placement.translation
+            if line:
+                pos[i] = float(norm(self._basis @ (p - self.p0)))
             else:
                 g = self._geometry_values(p)
                 pos[i] = math.hypot(g[0], g[1])
-            if self.orientation == "fixed":
-                rot[i] = float(np.linalg.norm(pin.log3(self.R0.T @ r)))
+            if fixed:
+                rot[i] = float(norm(log3(r0t @ placement.rotation)))
         return pos.reshape(lead), rot.reshape(lead)
 
 
