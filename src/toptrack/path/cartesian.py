@@ -675,19 +675,22 @@ class FrameEquations(ImplicitEquations):
         rot = np.zeros(len(flat))
         fixed, line = self.orientation == "fixed", self.kind == "line"
         model, data, frame, oMf = self.model, self.data, self.frame_id, self.data.oMf
-        kinematics, log3, norm = pin.framesForwardKinematics, pin.log3, np.linalg.norm
+        kinematics, log3 = pin.framesForwardKinematics, pin.log3
         r0t = self.R0.T
         for i, qi in enumerate(flat):
             kinematics(model, data, qi)
             placement = oMf[frame]
             p = placement.translation
+            # (Euclidean norms as numpy.linalg.norm computes them: sqrt of x.dot(x))
             if line:
-                pos[i] = float(norm(self._basis @ (p - self.p0)))
+                x = self._basis @ (p - self.p0)
+                pos[i] = math.sqrt(float(x.dot(x)))
             else:
                 g = self._geometry_values(p)
                 pos[i] = math.hypot(g[0], g[1])
             if fixed:
-                rot[i] = float(norm(log3(r0t @ placement.rotation)))
+                w = log3(r0t @ placement.rotation)
+                rot[i] = math.sqrt(float(w.dot(w)))
         return pos.reshape(lead), rot.reshape(lead)
 
 
