@@ -25,11 +25,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .integrate.rk import (
-    ANCHOR_NEAR,
     DENSE_NODES,
-    DENSE_WEIGHTS,
     IntegrationFailure,
     barycentric,
+    barycentric_weights,
     make_stepper,
 )
 from .limits.base import Limit
@@ -355,14 +354,7 @@ class _Controls:
         which = np.maximum(np.searchsorted(self._start_array, t, side="right") - 1, 0)
         if self._tables is not None:
             theta = (t - self._start_array[which]) / self._widths[which]
-            diff = theta[:, None] - DENSE_NODES[None, :]
-            # times on an anchor or within ANCHOR_NEAR of one: its value, as barycentric()
-            rows = np.flatnonzero((np.abs(diff) < ANCHOR_NEAR).any(axis=1))
-            cols = np.argmin(np.abs(diff[rows]), axis=1)
-            diff[rows] = 1.0
-            weights = DENSE_WEIGHTS[None, :] / diff
-            den = weights.sum(axis=1)
-            den[rows] = 1.0
+            weights, den, rows, cols = barycentric_weights(theta)
             if den.all():
                 values = np.matmul(self._tables[which], weights[:, :, None])[:, :, 0].T / den
                 values[:, rows] = self._tables[which[rows], :, cols].T

@@ -38,6 +38,7 @@ __all__ = [
     "Stepper",
     "VernerStepper",
     "barycentric",
+    "barycentric_weights",
     "make_stepper",
     "rk_step",
 ]
@@ -116,25 +117,31 @@ def barycentric(values: FloatArray, t0: float, h: float, t: ArrayLike) -> FloatA
             with np.errstate(divide="ignore", invalid="ignore"):
                 return np.asarray((values @ w) / den, dtype=float)
         return np.asarray((values @ w) / den, dtype=float)
-    theta = np.atleast_1d((tt - t0) / h)
-    diff = theta[:, None] - _CHEB[None, :]
-    # the usual case, without errstate's cost: no time on an anchor or within ANCHOR_NEAR of
-    # one (where the weights would overflow); the same arithmetic as below
-    near = np.abs(diff) < ANCHOR_NEAR
-    if theta.ndim == 1 and not near.any():
-        weights = _CHEB_W[None, :] / diff
-        den = weights.sum(axis=1)
-        if den.all():
-            return np.asarray((values @ weights.T) / den, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        weights = _CHEB_W[None, :] / diff
-        out = (values @ weights.T) / weights.sum(axis=1)
-    # on an anchor, or within ANCHOR_NEAR of one: its value (the interpolant's, to round-off)
-    rows = np.flatnonzero(near.any(axis=-1).ravel())
-    if rows.size:
-        cols = np.argmin(np.abs(diff.reshape(-1, _CHEB.size)[rows]), axis=1)
-        out[:, rows] = values[:, cols]
+    weights, den, rows, cols = barycentric_weights(np.atleast_1d((tt - t0) / h))
+    if den.all():
+        out = (values @ weights.T) / den
+    else:  # (far outside the step the denominator can vanish)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = (values @ weights.T) / den
+    out[:, rows] = values[:, cols]
     return np.asarray(out[:, 0] if scalar else out, dtype=float)
+
+
+def barycentric_weights(
+    theta: FloatArray,
+) -> tuple[FloatArray, FloatArray, NDArray[np.intp], NDArray[np.intp]]:
+    """The barycentric weights of the 17 anchors at the positions ``theta`` (1-D, in units
+    of the step: ``(N, 17)``) and their sums (``(N,)``); and the times on an anchor or within
+    :data:`ANCHOR_NEAR` of one (``rows``) with that anchor (``cols``): their weights and sums
+    are placeholders (1), their value is the anchor's."""
+    diff = theta[:, None] - _CHEB[None, :]
+    rows = np.flatnonzero((np.abs(diff) < ANCHOR_NEAR).any(axis=1))
+    cols = np.argmin(np.abs(diff[rows]), axis=1)
+    diff[rows] = 1.0
+    weights = _CHEB_W[None, :] / diff
+    den = weights.sum(axis=1)
+    den[rows] = 1.0
+    return weights, den, rows, cols
 
 
 class Step(ABC):

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -576,7 +576,7 @@ class _RootValues:
 
     def __init__(self, limits: ProjectedLimits, kernel: Any, h: float, cusps: list[float]):
         self.limits, self.kernel, self.h, self.cusps = limits, kernel, h, cusps
-        self._mvc: dict[float, float] = {}
+        self._mvc: dict[float, tuple[float, float]] = {}
         self._beside: dict[float, tuple[int, Coefficients]] = {}
 
     def _stencil(self, root: float) -> tuple[int, FloatArray]:
@@ -596,10 +596,8 @@ class _RootValues:
         k = self.kernel
         if k is None or not roots:
             return
+        self._mvc = _mvc_values(self.limits, roots)
         ss = np.unique(np.array(roots, dtype=float))
-        prof = boundary_profile(self.limits, ss)
-        if prof.compiled:  # (else each root alone, as without the kernel)
-            self._mvc.update(zip(ss.tolist(), prof.value.tolist(), strict=True))
         stencils = [self._stencil(float(x)) for x in ss]
         per_call = max(_COMPILED_POINTS // 3, 1)  # (three points a root)
         for i in range(0, ss.size, per_call):
@@ -612,11 +610,10 @@ class _RootValues:
                 self._beside[float(x)] = (side, _rows_at(co, slice(3 * j, 3 * j + 3)))
 
     def mvc(self, root: float) -> float:
-        """The MVC at ``root``."""
-        v = self._mvc.get(root)
-        if v is None:
-            v = float(boundary_profile(self.limits, np.array([root])).value[0])
-        return v
+        """The MVC at ``root`` (the lower of its parts, as ``_Profile.value``)."""
+        parts = self._mvc.get(root)
+        acc, vel = parts if parts is not None else _mvc_at(self.limits, root)[:2]
+        return float(np.minimum(acc, vel))
 
     def beside(self, root: float) -> tuple[int, Coefficients]:
         """The stencil's side and the coefficients at its three points."""
@@ -629,18 +626,7 @@ class _RootValues:
 
 def _rows_at(co: Coefficients, points: slice) -> Coefficients:
     """The coefficients of ``co`` at some of its points."""
-    return Coefficients(
-        co.a[points],
-        co.b[points],
-        co.c[points],
-        co.d[points],
-        co.lo[points],
-        co.hi[points],
-        co.e[points],
-        co.elo[points],
-        co.ehi[points],
-        co.ed[points],
-    )
+    return Coefficients(*(getattr(co, f.name)[points] for f in fields(co)))
 
 
 def _singular_points(

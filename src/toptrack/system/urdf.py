@@ -270,9 +270,8 @@ class UrdfSystem(System):
         ``None``: not available, too few rows, or not ``n`` columns — loop over them
         instead (the loop also reports a wrong shape)."""
         count = q.shape[0]
-        if count < MIN_BATCH or any(x.shape != (count, self.n) for m in motions for x in m):
-            return None
-        if q.shape != (count, self.n):
+        arrays = [q, *(x for motion in motions for x in motion)]
+        if count < MIN_BATCH or any(x.shape != (count, self.n) for x in arrays):
             return None
         outs = [np.empty((count, self.n)) for _ in motions]
         qp = self._configurations(q)
