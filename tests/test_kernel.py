@@ -745,3 +745,304 @@ def test_singular_point_values_batched_equal_one_root_at_a_time(
         ]
         found += sum(p.kind == "singular" for p in batched)
     assert found >= 5
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_compiled_initial_active_is_the_python_decision(
+    robot: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``curves.initial_active`` answers from ``kernel.start_active`` where the curve starts
+    on a second-order row: at random points, on the breakpoints and the path's ends, from
+    rest to above the MVC — and at the MVC within a few ulps, where the round-off allowance
+    of the admissible interval (``_bounds_noise``) decides — and on the velocity-limit
+    curve, for both modes and directions, the active row (or the reason there is none) is
+    the Python function's (the independent form: with the compiled answer switched off)."""
+    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from toptrack.solver import curves
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    path = SplinePath(random_waypoints(system, home, 1), coordinates=system.coordinates)
+    limits = ChebyshevLimits(
+        ProjectedLimits(
+            system,
+            path,
+            [
+                ForceLimit(system.effort_limits),
+                VelocityLimit(system.velocity_limits),
+                AccelerationLimit(acc),
+            ],
+        )
+    )
+    assert curves.compiled_kernel(limits) is not None
+    rng = np.random.default_rng(3)
+    ss = np.concatenate(
+        [rng.uniform(path.s_start, path.s_end, 60), limits.breakpoints, [path.s_start, path.s_end]]
+    )
+    co = limits.evaluate(ss)
+    mvc = rows.max_velocity(co)
+    python_only = lambda *args: None  # noqa: E731
+    answered = decided = 0
+    for i, s in enumerate(ss):
+        acc_mvc, vlc = float(mvc.acceleration[i]), float(mvc.velocity[i])
+        speeds = [0.0, 0.5 * acc_mvc, vlc, vlc * (1 - 1e-13), 2 * vlc]
+        speeds += [acc_mvc * (1 + k * 2.2e-16) for k in (-8, -2, -1, 0, 1, 2, 8)]
+        for sd in (x for x in speeds if math.isfinite(x)):
+            for mode in (curves.MAX, curves.MIN):
+                for direction in (1, -1):
+                    fast = curves.initial_active(limits, float(s), sd, mode, direction)
+                    answered += (
+                        curves._initial_compiled(limits, float(s), sd, mode, direction) is not None
+                    )
+                    with monkeypatch.context() as mp:
+                        mp.setattr(curves, "_initial_compiled", python_only)
+                        slow = curves.initial_active(limits, float(s), sd, mode, direction)
+                    assert fast == slow, (s, sd, mode, direction)
+                    decided += 1
+    assert answered > decided // 3  # (the compiled answer is the common case)
+    assert answered < decided  # (and the rest went to the Python function)
+
+
+def test_a_row_s_inertia_at_an_event_is_that_of_the_full_evaluation() -> None:
+    """``curves._classify`` takes ``a`` of the event's row from one compiled column
+    (``curves._inertia``): bitwise the value of the whole evaluation
+    (``PhaseRhs.coefficients``) at random points, inside and clamped to a piece's window,
+    and ``None`` (the full evaluation decides) beyond the interpolants."""
+    from toptrack.solver import curves
+
+    system, lim = random_arm(3, 2)
+    path = SplinePath(np.random.default_rng(2).uniform(-1.0, 1.0, (5, 3)))
+    limits = ChebyshevLimits(
+        ProjectedLimits(system, path, [ForceLimit(lim["torque"]), VelocityLimit(lim["velocity"])])
+    )
+    assert curves.compiled_kernel(limits) is not None
+    rng = np.random.default_rng(4)
+    bps = limits.breakpoints
+    compared = 0
+    for trial in range(300):
+        origin = float(rng.uniform(path.s_start, path.s_end))
+        window = None if trial % 3 == 0 else (float(bps[0]), float(bps[-1]))
+        rhs = curves.PhaseRhs(limits, curves.Active(0, 1), origin, window)
+        sigma = float(rng.normal(scale=0.3))
+        row = int(rng.integers(limits.m))
+        got = curves._inertia(limits, rhs, sigma, row)
+        s = origin + sigma
+        if window is None and not path.s_start <= s <= path.s_end:
+            assert got is None
+            continue
+        expected = float(rhs.coefficients(np.array([sigma])).a[0, row])
+        assert got == expected, (origin, sigma, row)
+        compared += 1
+    assert compared > 200
+
+
+class _ConstantRows:
+    """Rows constant along ``0 ≤ s ≤ 1``, as ``ProjectedLimits`` presents them to
+    ``curves.initial_active``, with the compiled kernel of the same constants (one Chebyshev
+    term per column: the compiled value is the constant exactly)."""
+
+    def __init__(self, cols: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        m = lo.size
+        self.m, self.r = m, 0
+        self.lo, self.hi = lo, hi
+        self.elo = self.ehi = np.zeros(0)
+        self.names = [f"row{k}" for k in range(m)]
+        self.vnames: list[str] = []
+        self.breakpoints = np.zeros(0)
+        self.cols = cols
+        self._kernel = kernel.Kernel(
+            np.array([0.0, 1.0]), cols.reshape(1, 1, -1).copy(), np.array([1]), m, 0, lo, hi,
+            self.elo, self.ehi,
+        )  # fmt: skip
+
+    def evaluate(self, s: np.ndarray) -> Coefficients:
+        n, m = np.atleast_1d(s).size, self.m
+        rows = np.broadcast_to(self.cols, (n, self.cols.size))
+        empty = np.zeros((n, 0))
+        return Coefficients(
+            rows[:, :m], rows[:, m : 2 * m], rows[:, 2 * m : 3 * m], rows[:, 3 * m :],
+            np.broadcast_to(self.lo, (n, m)), np.broadcast_to(self.hi, (n, m)),
+            empty, empty, empty, empty,
+        )  # fmt: skip
+
+
+def test_compiled_initial_active_keeps_the_round_off_allowance_of_the_interval(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Where a row's inertia a is tiny and it sits at its static bound (beside a singular
+    point), an interval of s̈ that is empty by less than the rows' round-off over |a|
+    (``curves._bounds_noise``) still starts a curve: on random such rows at states just above
+    the MVC the compiled answer (``kernel.start_active``) is the Python function's, and the
+    allowance decides a good share of them: the compiled code answers many of those itself
+    (a smaller allowance would only send them to the Python function; a larger one would
+    answer where it says the interval is empty)."""
+    from toptrack.solver import curves
+
+    rng = np.random.default_rng(5)
+    python_only = lambda *args: None  # noqa: E731
+    decided_by_noise = compared = rescued = 0
+    for _ in range(400):
+        m = int(rng.integers(2, 5))
+        a = rng.normal(size=m)
+        a[0] = 10.0 ** rng.uniform(-12, -6) * rng.choice([-1.0, 1.0])
+        b, c, d = rng.normal(size=m), rng.normal(size=m), np.zeros(m)
+        hi, lo = np.abs(rng.normal(size=m)) + 1.0, -np.abs(rng.normal(size=m)) - 1.0
+        if b[0] <= 0:
+            b[0] = -b[0]
+        c[0] = 0.0
+        limits = _ConstantRows(np.concatenate([a, b, c, d]), lo, hi)
+        co = limits.evaluate(np.array([0.5]))
+        mvc = float(rows.max_velocity(co).acceleration[0])
+        if not math.isfinite(mvc):
+            continue
+        for k in (1, 3, 10, 30, 100, 300, 1000, 3000):
+            sd = mvc * (1 + k * 2.2e-16)
+            bd = rows.acceleration_bounds(co, np.array([sd]))
+            up, low = float(bd.upper[0]), float(bd.lower[0])
+            floor = 16 * 64 * 2.220446049250313e-16 * max(abs(up), abs(low))
+            decided_by_noise += (up < low - floor) != (up < low - curves._bounds_noise(co, sd, bd))
+            for mode in (curves.MAX, curves.MIN):
+                fast = curves.initial_active(limits, 0.5, sd, mode, 1)  # type: ignore[arg-type]
+                compiled = curves._initial_compiled(limits, 0.5, sd, mode, 1)  # type: ignore[arg-type]
+                rescued += compiled is not None and up < low - floor
+                with monkeypatch.context() as mp:
+                    mp.setattr(curves, "_initial_compiled", python_only)
+                    slow = curves.initial_active(limits, 0.5, sd, mode, 1)  # type: ignore[arg-type]
+                assert fast == slow, (a, b, c, lo, hi, sd, mode)
+                compared += 1
+    assert compared > 1000
+    assert decided_by_noise > 50, decided_by_noise
+    assert rescued > 50, rescued  # (answered by the compiled code thanks to the allowance)
+
+
+def test_a_bridge_is_located_in_closed_form_compiled_as_in_numpy() -> None:
+    """A bridge (constant-acceleration arc through a singular point) is located by
+    ``kernel.constant_locate``: bitwise the times, velocities and step indices of the numpy
+    closed form (``curves._invert``; the independent form: the curve's compiled inversion
+    switched off) at random points on and beyond it, at its ends and one ulp outside them,
+    from rest and to rest, and NaN where it does not reach."""
+    from toptrack.solver import curves
+
+    rng = np.random.default_rng(6)
+    compared = 0
+    for trial in range(400):
+        s_a = float(rng.uniform(-2.0, 2.0))
+        s_b = s_a + float(10.0 ** rng.uniform(-6, 0))
+        sd_a = 0.0 if trial % 4 == 0 else float(rng.uniform(0.0, 3.0))
+        sd_b = 0.0 if trial % 4 == 1 else float(rng.uniform(0.1, 3.0))
+        xs = np.concatenate(
+            [
+                rng.uniform(s_a - 1e-3, s_b + 1e-3, 30),
+                [s_a, s_b, np.nextafter(s_a, -np.inf), np.nextafter(s_b, np.inf), np.nan],
+            ]
+        )
+        fast = curves.bridge_curve(None, s_a, sd_a, s_b, sd_b, "bridge")  # type: ignore[arg-type]
+        got = fast.locate(xs)
+        assert fast.compiled_locate()
+        slow = curves.bridge_curve(None, s_a, sd_a, s_b, sd_b, "bridge")  # type: ignore[arg-type]
+        slow._fast = False
+        expected = slow.locate(xs)
+        for x, y in zip(got, expected, strict=True):
+            assert np.array_equal(x, y, equal_nan=True), (trial, x, y)
+            real = ~np.isnan(y)
+            assert np.array_equal(np.signbit(x[real]), np.signbit(y[real])), trial
+        compared += int(np.count_nonzero(~np.isnan(expected[0])))
+    assert compared > 5000
+
+
+def test_the_assembly_locates_each_curve_once_with_the_values_of_one_call_per_point(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``phase_plane._assemble`` locates the arcs' ends and the continuity checks with one
+    call per curve (``_Located``): the arcs, the events and the sampled motion are bitwise
+    those of one ``Curve.locate`` call per point (the independent form: the batching switched
+    off), on a UR5 path whose profile crosses singular points on bridges."""
+    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from toptrack.solver import curves
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot("ur5")
+    home, acc = ROBOTS["ur5"]
+    path = SplinePath(random_waypoints(system, home, 0), coordinates=system.coordinates)
+    problem = toptrack.Problem(
+        system,
+        path,
+        [
+            ForceLimit(system.effort_limits),
+            VelocityLimit(system.velocity_limits),
+            AccelerationLimit(acc),
+        ],
+    )
+    batched = toptrack.solve(problem, verify=False)
+    with monkeypatch.context() as mp:
+        mp.setattr(curves.Curve, "compiled_locate", lambda self: False)
+        alone = toptrack.solve(problem, verify=False)
+    assert batched.status == alone.status == "optimal"
+    assert any(a.curve.end == "bridge" for a in batched.result.arcs)
+    assert [(a.s_lo, a.s_hi, a.t_lo, a.t_hi, a.offset) for a in batched.result.arcs] == [
+        (a.s_lo, a.s_hi, a.t_lo, a.t_hi, a.offset) for a in alone.result.arcs
+    ]
+    assert batched.result.events == alone.result.events
+    assert batched.duration == alone.duration
+    x, y = batched.trajectory.sample(500.0), alone.trajectory.sample(500.0)
+    assert np.array_equal(x.q, y.q) and np.array_equal(x.force, y.force)
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
+    robot: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The tangent and velocity functions of the switch-point search take every column at
+    the grid from the MVC profile that computed them (``_Profile.columns``): the switch
+    points, their velocities and slopes, are bitwise those found with the columns computed
+    again (the independent form: profiles without columns), on UR5 and Panda paths with
+    torque, velocity and acceleration limits."""
+    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from toptrack.solver import switch_points as sp
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    original = sp.boundary_profile
+
+    def without_columns(limits: Any, s: Any) -> Any:
+        prof = original(limits, s)
+        prof.columns = None
+        return prof
+
+    found = 0
+    for seed in (0, 2):
+        path = SplinePath(random_waypoints(system, home, seed), coordinates=system.coordinates)
+        cheb = ChebyshevLimits(
+            ProjectedLimits(
+                system,
+                path,
+                [
+                    ForceLimit(system.effort_limits),
+                    VelocityLimit(system.velocity_limits),
+                    AccelerationLimit(acc),
+                ],
+            )
+        )
+        grid = np.linspace(path.s_start, path.s_end, 1001)
+        prof = sp.boundary_profile(cheb, grid)
+        assert prof.columns is not None
+        tangent = sp._tangent_function(
+            cheb, grid[1:-1], 1e-6, sp._profile_reusing(cheb, grid[1:-1], prof)
+        )
+        velocity = sp._velocity_function(cheb, grid, prof)
+        reused = sp.find_switch_points(cheb, path.s_start, path.s_end)
+        with monkeypatch.context() as mp:
+            mp.setattr(sp, "boundary_profile", without_columns)
+            again = sp.find_switch_points(cheb, path.s_start, path.s_end)
+            bare = without_columns(cheb, grid)
+            tangent_again = sp._tangent_function(cheb, grid[1:-1], 1e-6, bare)
+            velocity_again = sp._velocity_function(cheb, grid, bare)
+        assert np.array_equal(tangent, tangent_again, equal_nan=True)
+        assert np.array_equal(velocity, velocity_again, equal_nan=True)
+        assert [(p.s, p.sd, p.kind, p.sdd, p.side) for p in reused] == [
+            (p.s, p.sd, p.kind, p.sdd, p.side) for p in again
+        ]
+        found += len(reused)
+    assert found >= 4

@@ -289,6 +289,11 @@ class Curve:
             i_out[mask] = i
         return t_out, v_out, i_out
 
+    def compiled_locate(self) -> bool:
+        """Whether :meth:`locate` inverts the steps compiled, point by point (its values at
+        several points then equal those of one call per point)."""
+        return (self._fast if self._fast is not None else self._make_fast()) is not False
+
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
         state["_fast"] = None  # (holds the compiled function: rebuilt when first needed)
@@ -296,7 +301,28 @@ class Curve:
 
     def _make_fast(self) -> Any:
         """What :meth:`locate` passes to the compiled inversion (cached), or ``False``."""
-        packed = self._packed() if self._lookup()[0] else None
+        steps = self._lookup()[0]
+        packed = self._packed() if steps else None
+        from .jit import jit_enabled
+
+        bridge = all(isinstance(st, ConstantStep) for st in steps)
+        if packed is None and steps and bridge and jit_enabled():  # (in closed form)
+            from .kernel import constant_locate
+
+            rows = [
+                [st.y0[0], st.y1[0], st.t0, st.t1, st.sd0, st.sdd, st.y0[1], st.y1[1]]
+                for st in steps
+                if isinstance(st, ConstantStep)
+            ]
+            keys, increasing, slack = self._ordered()
+            self._fast = (
+                constant_locate,
+                np.ascontiguousarray(keys),
+                int(increasing),
+                slack,
+                (np.array(rows, dtype=float),),
+            )
+            return self._fast
         if packed is None:
             self._fast = False
             return False
@@ -670,11 +696,47 @@ def _bounds_noise(co: Coefficients, sd: float, bd: Any) -> float:
     return max(floor, float(noise[ru] / a[ru] + noise[rl] / a[rl]))
 
 
+def _evaluating_kernel(limits: ProjectedLimits) -> Any:
+    """The compiled kernel through which ``limits.evaluate`` takes the rows at a few points
+    on the path (:meth:`toptrack.limits.approximation.ChebyshevLimits._compiled_for`: once it
+    exists and while compiled code is in use), or ``None``."""
+    kernel = limits.__dict__.get("_kernel")
+    if kernel is None or kernel is False:
+        return None
+    from .jit import jit_enabled
+
+    return kernel if jit_enabled() else None
+
+
+def _initial_compiled(
+    limits: ProjectedLimits, s: float, sd: float, mode: int, direction: int
+) -> Active | None:
+    """:func:`initial_active`'s answer from :func:`toptrack.solver.kernel.start_active` where
+    it is a second-order row at its bound, once the compiled kernel of ``limits`` exists
+    (the rows then come from it, as ``ChebyshevLimits.evaluate`` takes them); else ``None``."""
+    kernel = _evaluating_kernel(limits)
+    if kernel is None:
+        return None
+    from .kernel import start_active
+
+    out = np.empty(2, dtype=np.int64)
+    compiled: Any = start_active
+    found = compiled(
+        kernel.edges, kernel.coef, kernel.ndeg, kernel.m, kernel.r, kernel.lo, kernel.hi,
+        kernel.elo, kernel.ehi, np.ascontiguousarray(limits.breakpoints, dtype=float),
+        float(s), float(sd), int(mode == MAX), int(direction), out,
+    )  # fmt: skip
+    return Active(int(out[0]), int(out[1])) if found else None
+
+
 def initial_active(
     limits: ProjectedLimits, s: float, sd: float, mode: int, direction: int = 1
 ) -> tuple[Active | None, str]:
     """The active row of a curve starting at ``(s, ṡ)``, or ``None`` with a reason.  On a
     breakpoint the coefficients are taken on the side the curve moves into."""
+    fast = _initial_compiled(limits, s, sd, mode, direction)
+    if fast is not None:
+        return fast, ""
     if np.any(limits.breakpoints == s):
         s = float(np.nextafter(s, direction * np.inf))
     co = safe_evaluate(limits, np.array([s]))
@@ -930,31 +992,37 @@ class _KernelStepper(_PieceStepper):
             KernelPiece,
         )
 
-        codes = {
-            "row": KIND_ROW,
-            "vrow": KIND_VROW,
-            "stall": KIND_STALL,
-            "path_end": KIND_PATH_END,
-            "breakpoint": KIND_BREAKPOINT,
-        }
-        # the rows' events (cached arrays), then the few others but the crossing of curves
+        # the rows' events, then the few others but the crossing of curves: as arrays that
+        # depend on the active row and the kinds of the others only (cached with the rows')
         is_v, row_rows, row_sides = ev.row_codes
         n_rows = row_rows.size
         own = [i for i in range(n_rows, len(ev.specs)) if ev.specs[i].kind != "meet"]
-        self.index = np.concatenate(
-            [np.arange(n_rows, dtype=np.int64), np.array(own, dtype=np.int64)]
-        )
         tail = [ev.specs[i] for i in own]
-        kinds = np.concatenate(
-            [
-                np.where(is_v, KIND_VROW, KIND_ROW).astype(np.int64),
-                np.array([codes[sp.kind] for sp in tail], dtype=np.int64),
-            ]
-        )
-        rows = np.concatenate([row_rows, np.array([sp.row for sp in tail], dtype=np.int64)])
-        sides = np.concatenate([row_sides, np.array([sp.side for sp in tail], dtype=np.int64)])
-        values = np.concatenate([np.full(n_rows, math.nan), [sp.value for sp in tail]])
         active = rhs.active
+        cache = ev.limits.__dict__.setdefault("_kernel_events", {})
+        key = (active.order, active.row, tuple(own), tuple(sp.kind for sp in tail))
+        if key not in cache:
+            codes = {
+                "row": KIND_ROW,
+                "vrow": KIND_VROW,
+                "stall": KIND_STALL,
+                "path_end": KIND_PATH_END,
+                "breakpoint": KIND_BREAKPOINT,
+            }
+            cache[key] = (
+                np.concatenate([np.arange(n_rows, dtype=np.int64), np.array(own, dtype=np.int64)]),
+                np.concatenate(
+                    [
+                        np.where(is_v, KIND_VROW, KIND_ROW).astype(np.int64),
+                        np.array([codes[sp.kind] for sp in tail], dtype=np.int64),
+                    ]
+                ),
+                np.concatenate([row_rows, np.array([sp.row for sp in tail], dtype=np.int64)]),
+                np.concatenate([row_sides, np.array([sp.side for sp in tail], dtype=np.int64)]),
+            )
+        self.index, kinds, rows, sides = cache[key]
+        values = np.full(n_rows + len(tail), math.nan)
+        values[n_rows:] = [sp.value for sp in tail]
         self.rhs = rhs
         self.piece = KernelPiece(
             kernel,
@@ -1069,6 +1137,26 @@ def _window(bps: FloatArray, s_now: float, direction: int) -> tuple[float, float
     return lo, hi
 
 
+def _inertia(limits: ProjectedLimits, rhs: PhaseRhs, sigma: float, row: int) -> float | None:
+    """``a`` of second-order ``row`` at ``σ`` as ``rhs.coefficients`` gives it, from the
+    compiled kernel's column alone (:func:`toptrack.solver.kernel.some_columns`, bitwise the
+    value of the whole evaluation); ``None`` where that evaluation would not use it."""
+    kernel = _evaluating_kernel(limits)
+    if kernel is None:
+        return None
+    s = rhs.origin + sigma
+    if rhs.window is not None:
+        s = min(max(s, rhs.window[0]), rhs.window[1])  # (np.clip's arithmetic)
+    if not kernel.edges[0] <= s <= kernel.edges[-1]:
+        return None
+    from .kernel import some_columns
+
+    out = np.empty(1)
+    compiled: Any = some_columns
+    compiled(kernel.edges, kernel.coef, kernel.ndeg, s, np.array([row], dtype=np.int64), out)
+    return float(out[0])
+
+
 def _classify(
     limits: ProjectedLimits,
     rhs: PhaseRhs,
@@ -1080,7 +1168,9 @@ def _classify(
     """What a row event means: the next active row, or the reason the curve ends."""
     if spec.kind not in ("row", "vrow"):
         return None, "", ""
-    co = rhs.coefficients(np.array([y_e[0]]))
+    a_k = _inertia(limits, rhs, float(y_e[0]), spec.row) if spec.kind == "row" else None
+    if a_k is None:
+        co = rhs.coefficients(np.array([y_e[0]]))
     sd = float(y_e[1])
     if spec.kind == "vrow":
         if rhs.active.order == 1:  # another velocity limit becomes the lower one
@@ -1089,7 +1179,8 @@ def _classify(
         if follow is not None:
             return follow, "", ""
         return None, "vlc", why
-    a_k = float(co.a[0, spec.row])
+    if a_k is None:
+        a_k = float(co.a[0, spec.row])
     upper_type = spec.side * np.sign(a_k) > 0  # the row bounds s̈ from above
     name = limits.names[spec.row]
     side = "upper" if spec.side > 0 else "lower"

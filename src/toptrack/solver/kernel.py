@@ -69,6 +69,7 @@ __all__ = [
     "profile_rows",
     "run_steps",
     "tangent_values",
+    "velocity_known",
     "velocity_values",
 ]
 
@@ -1471,6 +1472,55 @@ def curve_locate(
 
 
 @_jit
+def constant_locate(
+    keys: FloatArray,
+    increasing: int,
+    slack: float,
+    steps: FloatArray,
+    sigma: FloatArray,
+    t_out: FloatArray,
+    v_out: FloatArray,
+    i_out: IntArray,
+) -> None:
+    """:func:`curve_locate` for a curve of constant-acceleration steps (a bridge), in their
+    closed form as ``curves._invert`` has it: ``ṡ² = ṡ₀² + 2 u (σ − σ₀)``, ``τ = 2 (σ − σ₀)
+    / (ṡ₀ + ṡ)``, the ends exact; ``steps[k] = (σ₀, σ₁, t₀, t₁, ṡ₀, u, ṡ at t₀, ṡ at t₁)``."""
+    k1 = keys.size - 1
+    for i in range(sigma.size):
+        k = step_of(keys, 0, k1, increasing, slack, sigma[i])
+        if k < 0:
+            t_out[i] = nan
+            v_out[i] = nan
+            i_out[i] = -1
+            continue
+        target = clamped(keys, 0, k1, slack, sigma[i])
+        sa, sb, t0, t1, sd0, sdd, va, vb = (
+            steps[k, 0], steps[k, 1], steps[k, 2], steps[k, 3], steps[k, 4], steps[k, 5],
+            steps[k, 6], steps[k, 7],
+        )  # fmt: skip
+        i_out[i] = k
+        if sa == sb:
+            t_out[i] = t0
+            v_out[i] = va
+            continue
+        rise = target - sa
+        x = sd0 * sd0 + 2.0 * sdd * rise
+        if not (x >= 0.0 or math.isnan(x)):  # (np.maximum(x, 0.0))
+            x = 0.0
+        v = math.sqrt(x)
+        tau = 2.0 * rise / (sd0 + v) if sd0 + v > 0 else 0.0
+        if target == sa:
+            t_out[i] = t0
+            v_out[i] = va
+        elif target == sb:
+            t_out[i] = t1
+            v_out[i] = vb
+        else:
+            t_out[i] = t0 + tau
+            v_out[i] = v
+
+
+@_jit
 def mvc_scratch(
     m: int, lo: FloatArray, hi: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -1549,13 +1599,15 @@ def profile_points(
     pair: IntArray,
     vel: FloatArray,
     vrow: IntArray,
+    cols: FloatArray,
 ) -> None:
     """The MVC at each ``s`` from the interpolants: its acceleration part and the pair of rows
     that sets it (:func:`mvc_pairs`), and the velocity-limit curve with its row (as
-    ``rows.max_velocity``; -1 where unbounded)."""
-    co = np.empty(coef.shape[2])
+    ``rows.max_velocity``; -1 where unbounded); every column there (:func:`all_columns`) in
+    the rows of ``cols``, for :func:`tangent_known` and :func:`velocity_known`."""
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     for p in range(s.size):
+        co = cols[p]
         all_columns(edges, coef, ndeg, s[p], co)
         if m > 0:
             best, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
@@ -1746,6 +1798,90 @@ def bounds_one(rows: FloatArray, m: int, v: float, out_f: FloatArray, out_i: Int
 
 
 @_jit
+def start_active(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    breakpoints: FloatArray,
+    s: float,
+    sd: float,
+    upper: int,
+    direction: int,
+    out: IntArray,
+) -> int:
+    """``curves.initial_active`` compiled where its answer is the row bounding ``s̈`` at
+    ``(s, ṡ)`` (from above if ``upper``): 1 with ``out = (row, side)``, else 0 and the Python
+    function decides (no second-order row, a static violation, an empty interval of ``s̈``,
+    ``ṡ`` on the velocity-limit curve, an unbounded acceleration, or ``s`` beyond the
+    interpolants).  The same arithmetic: the rows of :func:`every_column` (those
+    ``ChebyshevLimits.evaluate`` returns once the kernel exists), :func:`bounds_one`, the
+    noise of ``curves._bounds_noise`` (``rows.row_noise`` of the two bounding rows) and
+    :func:`velocity_cap`."""
+    if m == 0:
+        return 0
+    for i in range(breakpoints.size):
+        if breakpoints[i] == s:
+            s = np.nextafter(s, direction * inf)
+            break
+    if not (edges[0] <= s <= edges[edges.size - 1]):
+        return 0
+    co = np.empty(coef.shape[2])
+    every_column(edges, coef, ndeg, s, co)
+    rows = np.empty(6 * m)
+    for j in range(4 * m):
+        rows[j] = co[j]
+    for j in range(m):
+        rows[4 * m + j] = lo[j]
+        rows[5 * m + j] = hi[j]
+    out_f = np.empty(3)
+    out_i = np.empty(5, dtype=np.int64)
+    bounds_one(rows, m, sd, out_f, out_i)
+    if out_f[2] > 0.0:
+        return 0
+    up, low = out_f[0], out_f[1]
+    # curves._bounds_noise: Python's max(|up|, |low|), then the rows' noise over |a|
+    big = abs(low) if abs(low) > abs(up) else abs(up)
+    floor = _NOISE * big * 16.0
+    noise = floor
+    if math.isfinite(up) and math.isfinite(low):
+        total = 0.0
+        for k in (out_i[0], out_i[2]):
+            a = co[k]
+            b = co[m + k]
+            c = co[2 * m + k]
+            d = co[3 * m + k]
+            bh = abs(hi[k]) if math.isfinite(hi[k]) else 0.0
+            bl = abs(lo[k]) if math.isfinite(lo[k]) else 0.0
+            bound = bl if bl > bh else bh
+            term = _NOISE * (abs(a * up) + abs(b * sd * sd) + abs(d * sd) + abs(c) + bound)
+            total += term / abs(a)
+        if total > floor:
+            noise = total
+    if up < low - noise:
+        return 0
+    cap = velocity_cap(co, m, r, elo, ehi)[0]
+    if sd > 0.0 and sd >= cap * (1.0 - 16.0 * _NOISE):
+        return 0
+    if upper:
+        if not math.isfinite(up):
+            return 0
+        out[0] = out_i[0]
+        out[1] = out_i[1]
+    else:
+        if not math.isfinite(low):
+            return 0
+        out[0] = out_i[2]
+        out[1] = out_i[3]
+    return 1
+
+
+@_jit
 def _tangent_at(
     edges: FloatArray,
     coef: FloatArray,
@@ -1811,20 +1947,19 @@ def tangent_known(
     h: float,
     acc: FloatArray,
     pair: IntArray,
+    cols: FloatArray,
     out: FloatArray,
 ) -> None:
-    """:func:`tangent_values` where the MVC and its pair at each ``s`` are known (``acc``,
-    ``pair`` of :func:`profile_points`, whose arithmetic is the same): the same values
-    without computing the MVC again."""
-    co = np.empty(coef.shape[2])
+    """:func:`tangent_values` where the MVC, its pair and every column at each ``s`` are
+    known (``acc``, ``pair``, ``cols`` of :func:`profile_points`, whose arithmetic is the
+    same): the same values without computing them again."""
     bounds = np.empty(2)
     for p in range(s.size):
         v, bj, bk = acc[p], pair[p, 0], pair[p, 1]
         if bj < 0 or not math.isfinite(v):
             out[p] = nan
             continue
-        all_columns(edges, coef, ndeg, s[p], co)
-        out[p] = _tangent_at(edges, coef, ndeg, m, lo, hi, s[p], h, v, bj, bk, co, bounds)
+        out[p] = _tangent_at(edges, coef, ndeg, m, lo, hi, s[p], h, v, bj, bk, cols[p], bounds)
 
 
 @_jit
@@ -1851,11 +1986,44 @@ def velocity_values(
             out[p] = nan
             continue
         all_columns(edges, coef, ndeg, s[p], co)
-        best, row = velocity_cap(co, m, r, elo, ehi)
-        v = best if math.isfinite(best) else 0.0
-        need = -co[4 * m + r + row] * v * v / co[4 * m + row]
-        admissible_bounds(co, m, lo, hi, v, bounds)
-        out[p] = need - bounds[0]
+        out[p] = _velocity_at(co, m, r, lo, hi, elo, ehi, bounds)
+
+
+@_jit
+def _velocity_at(
+    co: FloatArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    bounds: FloatArray,
+) -> float:
+    """:func:`velocity_values` at one point whose columns are ``co`` (``r > 0``)."""
+    best, row = velocity_cap(co, m, r, elo, ehi)
+    v = best if math.isfinite(best) else 0.0
+    need = -co[4 * m + r + row] * v * v / co[4 * m + row]
+    admissible_bounds(co, m, lo, hi, v, bounds)
+    return float(need - bounds[0])
+
+
+@_jit
+def velocity_known(
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    cols: FloatArray,
+    out: FloatArray,
+) -> None:
+    """:func:`velocity_values` where every column at each point is known (``cols`` of
+    :func:`profile_points`, whose arithmetic is the same): the same values."""
+    bounds = np.empty(2)
+    for p in range(cols.shape[0]):
+        out[p] = nan if r == 0 else _velocity_at(cols[p], m, r, lo, hi, elo, ehi, bounds)
 
 
 @_jit
@@ -1886,7 +2054,8 @@ def profile_key(
         return int(pair[0, 0] * (m + 1) + pair[0, 1])
     vel = np.empty(1)
     vrow = np.empty(1, dtype=np.int64)
-    profile_points(edges, coef, ndeg, m, r, lo, hi, elo, ehi, x, acc, pair, vel, vrow)
+    cols = np.empty((1, coef.shape[2]))
+    profile_points(edges, coef, ndeg, m, r, lo, hi, elo, ehi, x, acc, pair, vel, vrow, cols)
     if mode == 1:
         return int(pair[0, 0] * (m + 1) + pair[0, 1])
     if mode == 2:
@@ -2363,20 +2532,23 @@ class KernelPiece:
         n = -done - 1 if collapsed else done
         out = []
         y0 = np.asarray(y, dtype=float).copy()
+        rows = results[: n + 1 if collapsed else n].tolist()  # (Python floats: the same values)
+        evals = 0
         for i in range(n):
-            res = results[i]
-            self._count(int(res[6]))
-            y1 = np.array([res[1], res[2]])
+            t1, s1, v1, h_next, theta, index, n_ev, _, meets = rows[i]
+            evals += int(n_ev)
+            y1 = np.array([s1, v1])
             out.append(
                 (
-                    KernelStep(self, t, float(res[0]) - t, y0, y1, nodes[i]),
-                    float(res[3]),
-                    float(res[4]),
-                    int(res[5]),
-                    bool(res[8]),
+                    KernelStep(self, t, t1 - t, y0, y1, nodes[i]),
+                    h_next,
+                    theta,
+                    int(index),
+                    bool(meets),
                 )
             )
-            t, y0 = float(res[0]), y1
+            t, y0 = t1, y1
         if collapsed:
-            self._count(int(results[n, 6]))
+            evals += int(rows[n][6])
+        self._count(evals)
         return out, collapsed

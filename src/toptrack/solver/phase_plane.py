@@ -633,16 +633,23 @@ def _assemble(
             ),
             gap,
         )
-    ends = [
-        float(curves[idx].velocity_at(np.array([x]))[0]) for idx, lo, hi in pieces for x in (lo, hi)
-    ]
+    # every state the checks and the arcs need, located per curve in one call
+    on = _Located(curves)
+    for (idx, lo, hi), nxt in zip(pieces, [*pieces[1:], None], strict=True):
+        c = curves[idx]
+        on.need(idx, lo, hi, _clip_to(c, lo, length), _clip_to(c, hi, length))
+        if nxt is not None:
+            on.need(nxt[0], _clip_to(curves[nxt[0]], hi, length))
+    on.need(pieces[0][0], s_start)
+    on.need(pieces[-1][0], s_end)
+    ends = [on.velocity(idx, x) for idx, lo, hi in pieces for x in (lo, hi)]
     finite = [abs(v) for v in ends if math.isfinite(v)]
     speed_scale = max(max(finite, default=1.0), 1e-300)
     tol = 1e-6 * speed_scale
     # boundary states
     first, last = pieces[0], pieces[-1]
-    v0 = float(curves[first[0]].velocity_at(np.array([s_start]))[0])
-    v1 = float(curves[last[0]].velocity_at(np.array([s_end]))[0])
+    v0 = on.velocity(first[0], s_start)
+    v1 = on.velocity(last[0], s_end)
     for label, want, got, s, idx in (
         ("start", sd_start, v0, s_start, first[0]),
         ("end", sd_end, v1, s_end, last[0]),
@@ -665,8 +672,8 @@ def _assemble(
             ), None
     # continuity between pieces; a stall inside means the path cannot be passed
     for (ia, _, sa), (ib, _, _) in itertools.pairwise(pieces):
-        va = float(curves[ia].velocity_at(np.array([_clip_to(curves[ia], sa, length)]))[0])
-        vb = float(curves[ib].velocity_at(np.array([_clip_to(curves[ib], sa, length)]))[0])
+        va = on.velocity(ia, _clip_to(curves[ia], sa, length))
+        vb = on.velocity(ib, _clip_to(curves[ib], sa, length))
         jump_ok = any(abs(sa - x) <= 1e-9 * length for x in cusps or [])
         rest_ok = any(abs(sa - x) <= 1e-9 * length for x in rests or [])
         if not (jump_ok or abs(va - vb) <= tol) or not (rest_ok or (va > tol and vb > tol)):
@@ -702,8 +709,8 @@ def _assemble(
     for idx, lo, hi in pieces:
         c = curves[idx]
         # a crossing located within round-off beyond the curve's own end is its end
-        t_lo = float(c.locate(np.array([_clip_to(c, lo, length)]))[0][0])
-        t_hi = float(c.locate(np.array([_clip_to(c, hi, length)]))[0][0])
+        t_lo = on.time(idx, _clip_to(c, lo, length))
+        t_hi = on.time(idx, _clip_to(c, hi, length))
         arcs.append(Arc(c, lo, hi, t_lo, t_hi, clock - t_lo, clock))
         clock += t_hi - t_lo
     segments: list[Segment] = []
@@ -736,6 +743,41 @@ def _assemble(
     )
     result.events = _events(limits, arcs)
     return result, None
+
+
+class _Located:
+    """Times and velocities of curves at the path parameters asked for, located with one
+    :meth:`Curve.locate` call per curve where its inversion is compiled (point by point, so
+    each value is the one a call for that point alone gives); else one call per point."""
+
+    def __init__(self, curves: list[Curve]):
+        self.curves = curves
+        self.wanted: dict[int, list[float]] = {}
+        self.found: dict[int, dict[float, tuple[float, float]]] = {}
+
+    def need(self, idx: int, *s: float) -> None:
+        self.wanted.setdefault(idx, []).extend(s)
+
+    def _at(self, idx: int, s: float) -> tuple[float, float]:
+        if idx in self.wanted:
+            xs = self.wanted.pop(idx)
+            c = self.curves[idx]
+            if c.compiled_locate():
+                t, v, _ = c.locate(np.array(xs))
+                self.found[idx] = dict(
+                    zip(xs, zip(t.tolist(), v.tolist(), strict=True), strict=True)
+                )
+        hit = self.found.get(idx, {}).get(s)
+        if hit is not None:
+            return hit
+        t, v, _ = self.curves[idx].locate(np.array([s]))
+        return float(t[0]), float(v[0])
+
+    def time(self, idx: int, s: float) -> float:
+        return self._at(idx, s)[0]
+
+    def velocity(self, idx: int, s: float) -> float:
+        return self._at(idx, s)[1]
 
 
 def _clip_to(curve: Curve, s: float, length: float) -> float:

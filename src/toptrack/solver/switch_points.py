@@ -69,6 +69,8 @@ class _Profile:
     vrow: NDArray[np.int64]
     compiled: bool = False
     """Computed by :func:`toptrack.solver.kernel.profile_points` (every point)."""
+    columns: FloatArray | None = None
+    """Where compiled: every column of the interpolants at each point (``(N, columns)``)."""
 
     @property
     def value(self) -> FloatArray:
@@ -88,11 +90,13 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
         pair = np.empty((count, 2), dtype=np.int64)
         vrow = np.empty(count, dtype=np.int64)
         k = kernel
+        cols = np.empty((count, k.coef.shape[2]))
         profile_points(
-            k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, ss, acc, pair, vel, vrow
-        )
+            k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, ss, acc, pair, vel,
+            vrow, cols,
+        )  # fmt: skip
         if np.all(np.isfinite(acc) | np.isinf(acc)):  # (NaN: let the direct path decide)
-            return _Profile(ss, acc, vel, pair, vrow, compiled=True)
+            return _Profile(ss, acc, vel, pair, vrow, compiled=True, columns=cols)
     co = safe_evaluate(limits, s)
     mv = max_velocity(co)
     return _Profile(s, mv.acceleration, mv.velocity, mv.pair, mv.velocity_row)
@@ -117,7 +121,11 @@ def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | N
         np.empty(s.size, dtype=np.int64),
         compiled=known.compiled and fresh.compiled,
     )
-    for name in ("mvc_acc", "vlc", "pair", "vrow"):
+    names = ["mvc_acc", "vlc", "pair", "vrow"]
+    if known.columns is not None and fresh.columns is not None:
+        out.columns = np.empty((s.size, known.columns.shape[1]))
+        names.append("columns")
+    for name in names:
         column = getattr(out, name)
         column[have] = getattr(known, name)[idx[have]]
         if fresh is not known:
@@ -166,12 +174,13 @@ def _tangent_function(
     if kernel is not None and ss.size and _inside(kernel, ss - h) and _inside(kernel, ss + h):
         out = np.empty(ss.size)
         k = kernel
-        if known is not None and known.compiled:
+        if known is not None and known.compiled and known.columns is not None:
             from .kernel import tangent_known
 
             tangent_known(
                 k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, float(h),
-                np.ascontiguousarray(known.mvc_acc), np.ascontiguousarray(known.pair), out,
+                np.ascontiguousarray(known.mvc_acc), np.ascontiguousarray(known.pair),
+                np.ascontiguousarray(known.columns), out,
             )  # fmt: skip
             return out
         from .kernel import tangent_values
@@ -197,10 +206,20 @@ def _inside(kernel: Any, s: FloatArray) -> bool:
     return bool(kernel.edges[0] <= s.min() and s.max() <= kernel.edges[-1])
 
 
-def _velocity_function(limits: ProjectedLimits, s: FloatArray) -> FloatArray:
-    """On the velocity-limit curve: (s̈ needed to follow it) − (smallest admissible s̈)."""
+def _velocity_function(
+    limits: ProjectedLimits, s: FloatArray, known: _Profile | None = None
+) -> FloatArray:
+    """On the velocity-limit curve: (s̈ needed to follow it) − (smallest admissible s̈).
+    ``known``: the compiled profile at ``s``, if there is one (its columns are reused)."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
     kernel = compiled_kernel(limits)
+    if known is not None and known.columns is not None and kernel is not None:
+        from .kernel import velocity_known
+
+        out = np.empty(s.size)
+        k = kernel
+        velocity_known(k.m, k.r, k.lo, k.hi, k.elo, k.ehi, np.ascontiguousarray(known.columns), out)
+        return out
     if kernel is not None and s.size and _inside(kernel, s):
         from .kernel import velocity_values
 
@@ -806,7 +825,7 @@ def find_switch_points(
     g = np.full(grid.shape, np.nan)
     inside = _Profile(
         grid[inner], prof.mvc_acc[inner], prof.vlc[inner], prof.pair[inner], prof.vrow[inner],
-        compiled=prof.compiled,
+        compiled=prof.compiled, columns=None if prof.columns is None else prof.columns[inner],
     )  # fmt: skip
     g[inner] = _tangent_function(limits, grid[inner], h, inside)
     for bp in limits.breakpoints:  # a stencil across a knot sees the MVC's jump, not a slope
@@ -897,7 +916,7 @@ def find_switch_points(
     # velocity switch points: following the VLC becomes possible again
     vel = ~acc_binding & np.isfinite(prof.vlc)
     if np.any(vel):
-        f = _velocity_function(limits, grid)
+        f = _velocity_function(limits, grid, prof)
         with np.errstate(invalid="ignore"):
             rises = (f[:-1] < 0) & (f[1:] >= 0)
         same_vrow = prof.vrow[:-1] == prof.vrow[1:]
