@@ -4,7 +4,6 @@ default evaluation.  Expected values: the exact coefficients (the dynamics evalu
 
 from __future__ import annotations
 
-import importlib.util
 import os
 
 import numpy as np
@@ -206,45 +205,3 @@ def test_round_off_of_the_dynamics_does_not_block_convergence() -> None:
     assert sol.status == "optimal", sol.message
     assert "retry" not in sol.options
     assert max(sol.checks.relative_violations.values()) < 1e-9
-
-
-def test_one_evaluation_for_the_probe_and_every_stretch_gives_the_same_interpolants(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """The fit evaluates its probe and every stretch's first Chebyshev points in one call
-    (each point's rows are computed alone): the stretches and their coefficients are bitwise
-    those of one call each (the independent form: ``_SHARED_FIRST`` off), on a tensor arm with
-    Coulomb friction (reversals as breakpoints), the seed paper's case a, the UR5 with a
-    stretch that needs more points (a waypoint 1e-5 from the one before it, PCHIP), the UR5
-    Cartesian line (an implicit path) and the DC-drive example."""
-    from test_robot_crosscheck import ROBOTS, random_waypoints
-    from toptrack.limits import approximation
-    from toptrack.paper import paper_problem
-
-    problems = [_problem("cubic"), paper_problem("a")]
-    if importlib.util.find_spec("pinocchio") is not None:
-        from toptrack.system.urdf import UrdfSystem
-
-        system = UrdfSystem.from_robot("ur5")
-        home, acc = ROBOTS["ur5"]
-        wp0 = random_waypoints(system, home, 0)
-        wp = np.insert(wp0, 2, wp0[1] + 1e-5 * np.random.default_rng(0).standard_normal(6), 0)
-        path = SplinePath(wp, coordinates=system.coordinates, interpolation="pchip")
-        limits = [ForceLimit(system.effort_limits), AccelerationLimit(acc)]
-        problems.append(toptrack.Problem(system, path, limits))  # type: ignore[arg-type]
-        problems += [
-            toptrack.load(os.path.join(EXAMPLES, f)) for f in ("ur5_line.yaml", "ur5_drives.yaml")
-        ]
-    for problem in problems:
-        shared = ChebyshevLimits(problem.projected_limits())
-        monkeypatch.setattr(approximation, "_SHARED_FIRST", False)
-        alone = ChebyshevLimits(problem.projected_limits())
-        monkeypatch.setattr(approximation, "_SHARED_FIRST", True)
-        assert [(st.lo, st.hi) for st in shared.stretches] == [
-            (st.lo, st.hi) for st in alone.stretches
-        ]
-        for a, b in zip(shared.stretches, alone.stretches, strict=True):
-            assert (a.coef is None) == (b.coef is None)
-            if a.coef is not None:
-                assert np.array_equal(a.coef, b.coef)
-        assert np.array_equal(shared._big, alone._big)

@@ -62,6 +62,23 @@ def _pchip_arm() -> toptrack.Problem:
     )
 
 
+def _robot_spline(robot: str, seed: int) -> tuple[Any, SplinePath, list[Any]]:
+    """A shipped robot on the crosscheck's seeded random spline, with its URDF torque and
+    velocity limits and the crosscheck's joint acceleration limits: (system, path, limits)."""
+    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    path = SplinePath(random_waypoints(system, home, seed), coordinates=system.coordinates)
+    limits = [
+        ForceLimit(system.effort_limits),
+        VelocityLimit(system.velocity_limits),
+        AccelerationLimit(acc),
+    ]
+    return system, path, limits
+
+
 @pytest.mark.parametrize("case", ["a", "b"])
 def test_paper_cases_same_time_compiled_and_numpy(
     case: str, monkeypatch: pytest.MonkeyPatch
@@ -646,19 +663,9 @@ def test_compiled_crossing_scan_equals_the_python_one(
     the same: duration, events and the sampled motion (UR5 and Panda random splines, whose
     forward curves meet backward ones several times)."""
     pytest.importorskip("pinocchio")
-    from test_robot_crosscheck import ROBOTS, random_waypoints
     from toptrack.solver import curves
-    from toptrack.system.urdf import UrdfSystem
 
-    system = UrdfSystem.from_robot(robot)
-    home, acc = ROBOTS[robot]
-    path = SplinePath(random_waypoints(system, home, 0), coordinates=system.coordinates)
-    limits = [
-        ForceLimit(system.effort_limits),
-        VelocityLimit(system.velocity_limits),
-        AccelerationLimit(acc),
-    ]
-    problem = toptrack.Problem(system, path, limits)  # type: ignore[arg-type]
+    problem = toptrack.Problem(*_robot_spline(robot, 0))
     fast = toptrack.solve(problem, verify=False)
     monkeypatch.setattr(curves, "_COMPILED_MEET", False)
     slow = toptrack.solve(problem, verify=False)
@@ -757,24 +764,10 @@ def test_compiled_initial_active_is_the_python_decision(
     of the admissible interval (``_bounds_noise``) decides — and on the velocity-limit
     curve, for both modes and directions, the active row (or the reason there is none) is
     the Python function's (the independent form: with the compiled answer switched off)."""
-    from test_robot_crosscheck import ROBOTS, random_waypoints
     from toptrack.solver import curves
-    from toptrack.system.urdf import UrdfSystem
 
-    system = UrdfSystem.from_robot(robot)
-    home, acc = ROBOTS[robot]
-    path = SplinePath(random_waypoints(system, home, 1), coordinates=system.coordinates)
-    limits = ChebyshevLimits(
-        ProjectedLimits(
-            system,
-            path,
-            [
-                ForceLimit(system.effort_limits),
-                VelocityLimit(system.velocity_limits),
-                AccelerationLimit(acc),
-            ],
-        )
-    )
+    system, path, rows_ = _robot_spline(robot, 1)
+    limits = ChebyshevLimits(ProjectedLimits(system, path, rows_))
     assert curves.compiled_kernel(limits) is not None
     rng = np.random.default_rng(3)
     ss = np.concatenate(
@@ -958,22 +951,9 @@ def test_the_assembly_locates_each_curve_once_with_the_values_of_one_call_per_po
     call per curve (``_Located``): the arcs, the events and the sampled motion are bitwise
     those of one ``Curve.locate`` call per point (the independent form: the batching switched
     off), on a UR5 path whose profile crosses singular points on bridges."""
-    from test_robot_crosscheck import ROBOTS, random_waypoints
     from toptrack.solver import curves
-    from toptrack.system.urdf import UrdfSystem
 
-    system = UrdfSystem.from_robot("ur5")
-    home, acc = ROBOTS["ur5"]
-    path = SplinePath(random_waypoints(system, home, 0), coordinates=system.coordinates)
-    problem = toptrack.Problem(
-        system,
-        path,
-        [
-            ForceLimit(system.effort_limits),
-            VelocityLimit(system.velocity_limits),
-            AccelerationLimit(acc),
-        ],
-    )
+    problem = toptrack.Problem(*_robot_spline("ur5", 0))
     batched = toptrack.solve(problem, verify=False)
     with monkeypatch.context() as mp:
         mp.setattr(curves.Curve, "compiled_locate", lambda self: False)
@@ -998,12 +978,8 @@ def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
     points, their velocities and slopes, are bitwise those found with the columns computed
     again (the independent form: profiles without columns), on UR5 and Panda paths with
     torque, velocity and acceleration limits."""
-    from test_robot_crosscheck import ROBOTS, random_waypoints
     from toptrack.solver import switch_points as sp
-    from toptrack.system.urdf import UrdfSystem
 
-    system = UrdfSystem.from_robot(robot)
-    home, acc = ROBOTS[robot]
     original = sp.boundary_profile
 
     def without_columns(limits: Any, s: Any) -> Any:
@@ -1013,18 +989,8 @@ def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
 
     found = 0
     for seed in (0, 2):
-        path = SplinePath(random_waypoints(system, home, seed), coordinates=system.coordinates)
-        cheb = ChebyshevLimits(
-            ProjectedLimits(
-                system,
-                path,
-                [
-                    ForceLimit(system.effort_limits),
-                    VelocityLimit(system.velocity_limits),
-                    AccelerationLimit(acc),
-                ],
-            )
-        )
+        system, path, rows_ = _robot_spline(robot, seed)
+        cheb = ChebyshevLimits(ProjectedLimits(system, path, rows_))
         grid = np.linspace(path.s_start, path.s_end, 1001)
         prof = sp.boundary_profile(cheb, grid)
         assert prof.columns is not None
@@ -1036,9 +1002,10 @@ def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
         with monkeypatch.context() as mp:
             mp.setattr(sp, "boundary_profile", without_columns)
             again = sp.find_switch_points(cheb, path.s_start, path.s_end)
-            bare = without_columns(cheb, grid)
-            tangent_again = sp._tangent_function(cheb, grid[1:-1], 1e-6, bare)
-            velocity_again = sp._velocity_function(cheb, grid, bare)
+            tangent_again = sp._tangent_function(
+                cheb, grid[1:-1], 1e-6, without_columns(cheb, grid[1:-1])
+            )
+            velocity_again = sp._velocity_function(cheb, grid, without_columns(cheb, grid))
         assert np.array_equal(tangent, tangent_again, equal_nan=True)
         assert np.array_equal(velocity, velocity_again, equal_nan=True)
         assert [(p.s, p.sd, p.kind, p.sdd, p.side) for p in reused] == [

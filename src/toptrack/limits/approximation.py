@@ -18,7 +18,6 @@ these interpolants (it recomputes every limit from the motion, :mod:`toptrack.ve
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 from typing import Any
 
@@ -41,23 +40,6 @@ product is as fast."""
 def _cheb_points(n: int) -> FloatArray:
     """The ``n`` Chebyshev points of the first kind on (−1, 1), descending."""
     return np.asarray(np.cos(np.pi * (np.arange(n) + 0.5) / n), dtype=float)
-
-
-_FIRST_DEGREE = 32
-"""Interpolation points a stretch's fit tries first (doubled until it converges)."""
-
-_SHARED_FIRST = True
-"""Whether the probe and every stretch's first points are evaluated in one call."""
-
-
-def _nodes_on(lo: float, hi: float, n: int) -> FloatArray:
-    """The ``n`` Chebyshev points (:func:`_cheb_points`) mapped onto ``[lo, hi]``."""
-    return np.asarray(0.5 * (lo + hi) + 0.5 * (hi - lo) * _cheb_points(n), dtype=float)
-
-
-def _first_points(co: Coefficients, count: int) -> Coefficients:
-    """The first ``count`` points of ``co``."""
-    return Coefficients(*(getattr(co, f.name)[:count] for f in dataclasses.fields(co)))
 
 
 def _cheb_coefficients(values: FloatArray) -> FloatArray:
@@ -119,30 +101,7 @@ class ChebyshevLimits(ProjectedLimits):
         # ṡ², ṡ (a, b, d; e, e′): where the whole motion is small (a joint that creeps 1e-7
         # on one stretch), s̈ and ṡ² are large in inverse proportion, and so is the effect of
         # an absolute error of their coefficients.
-        probe_s = np.linspace(s0, s1, 65)[1:-1]
-        # the probe and every stretch's first nodes in one evaluation (the rows at each point
-        # are computed alone, so they are the values of separate calls); one call each where
-        # that fails (a point the path cannot be evaluated at marks its stretch, below)
-        self._first: dict[tuple[float, float], FloatArray] = {}
-        firsts = [
-            (float(lo), float(hi), _nodes_on(float(lo), float(hi), _FIRST_DEGREE))
-            for lo, hi in itertools.pairwise(edges)
-        ]
-        try:
-            if not _SHARED_FIRST:
-                raise ValueError("one evaluation per stretch")
-            co, dq = exact.evaluate_with_tangent(
-                np.concatenate([probe_s, *(nodes for _, _, nodes in firsts)])
-            )
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
-            co, dq = exact.evaluate_with_tangent(probe_s)
-        else:
-            rows = np.concatenate([self._columns(co), dq], axis=1)
-            start = probe_s.size
-            for lo, hi, nodes in firsts:
-                self._first[(lo, hi)] = rows[start : start + nodes.size]
-                start += nodes.size
-            co, dq = _first_points(co, probe_s.size), dq[: probe_s.size]
+        co, dq = exact.evaluate_with_tangent(np.linspace(s0, s1, 65)[1:-1])
         probe = np.abs(np.concatenate([self._columns(co), dq], axis=1))
         with np.errstate(invalid="ignore"):
             size = np.nan_to_num(np.nanmax(probe, axis=0))
@@ -161,7 +120,6 @@ class ChebyshevLimits(ProjectedLimits):
         self.stretches: list[_Stretch] = []
         for lo, hi in itertools.pairwise(edges):
             self._fit(float(lo), float(hi), max_splits)
-        del self._first
         self._edges = np.array([st.lo for st in self.stretches] + [s1])
         self.direct_points = 0  # evaluations that went to the exact coefficients
         self._bounds: dict[int, tuple[FloatArray, ...]] = {}
@@ -172,19 +130,17 @@ class ChebyshevLimits(ProjectedLimits):
         return np.concatenate([getattr(co, f) for f in _FIELDS2 + _FIELDS1], axis=1)
 
     def _fit(self, lo: float, hi: float, splits: int) -> None:
-        n = _FIRST_DEGREE
+        n = 32
         eps64 = 64 * np.finfo(float).eps
         previous: FloatArray | None = None  # the tails at half the degree
         while True:
-            known = self._first.pop((lo, hi), None) if n == _FIRST_DEGREE else None
-            if known is not None:
-                values = known
-            else:
-                try:
-                    co, dq = self.exact.evaluate_with_tangent(_nodes_on(lo, hi, n))
-                    values = np.concatenate([self._columns(co), dq], axis=1)
-                except (ValueError, np.linalg.LinAlgError, FloatingPointError):
-                    values = np.full((n, 1), np.nan)
+            x = _cheb_points(n)
+            s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
+            try:
+                co, dq = self.exact.evaluate_with_tangent(s)
+                values = np.concatenate([self._columns(co), dq], axis=1)
+            except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+                values = np.full((n, 1), np.nan)
             if not np.all(np.isfinite(values)):
                 self.stretches.append(_Stretch(lo, hi, None))
                 return

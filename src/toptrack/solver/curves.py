@@ -307,7 +307,10 @@ class Curve:
 
         bridge = all(isinstance(st, ConstantStep) for st in steps)
         if packed is None and steps and bridge and jit_enabled():  # (in closed form)
+            from .jit import note_compiled
             from .kernel import constant_locate
+
+            note_compiled()
 
             rows = [
                 [st.y0[0], st.y1[0], st.t0, st.t1, st.sd0, st.sdd, st.y0[1], st.y1[1]]
@@ -1000,6 +1003,8 @@ class _KernelStepper(_PieceStepper):
         tail = [ev.specs[i] for i in own]
         active = rhs.active
         cache = ev.limits.__dict__.setdefault("_kernel_events", {})
+        # (the other events' rows and sides are their kinds' fixed defaults, their values
+        # are per piece: the kinds identify them)
         key = (active.order, active.row, tuple(own), tuple(sp.kind for sp in tail))
         if key not in cache:
             codes = {
@@ -1020,6 +1025,8 @@ class _KernelStepper(_PieceStepper):
                 np.concatenate([row_rows, np.array([sp.row for sp in tail], dtype=np.int64)]),
                 np.concatenate([row_sides, np.array([sp.side for sp in tail], dtype=np.int64)]),
             )
+        # (shared by every piece with these events: read, never written — not made read-only,
+        # which numba would compile its kernels again for)
         self.index, kinds, rows, sides = cache[key]
         values = np.full(n_rows + len(tail), math.nan)
         values[n_rows:] = [sp.value for sp in tail]

@@ -1459,16 +1459,34 @@ def curve_locate(
     res = np.empty(2)
     k1 = keys.size - 1
     for i in range(sigma.size):
-        k = step_of(keys, 0, k1, increasing, slack, sigma[i])
+        k = _step_or_none(keys, increasing, slack, sigma, i, t_out, v_out, i_out)
         if k < 0:
-            t_out[i] = nan
-            v_out[i] = nan
-            i_out[i] = -1
             continue
         invert_one(nodes[k], t0s[k], hs[k], clamped(keys, 0, k1, slack, sigma[i]), res)
         t_out[i] = res[0]
         v_out[i] = res[1]
         i_out[i] = k
+
+
+@_jit
+def _step_or_none(
+    keys: FloatArray,
+    increasing: int,
+    slack: float,
+    sigma: FloatArray,
+    i: int,
+    t_out: FloatArray,
+    v_out: FloatArray,
+    i_out: IntArray,
+) -> int:
+    """The step point ``i`` falls in (:func:`step_of`), or −1 with NaN, NaN, −1 written to
+    its outputs (the curve does not reach it)."""
+    k = step_of(keys, 0, keys.size - 1, increasing, slack, sigma[i])
+    if k < 0:
+        t_out[i] = nan
+        v_out[i] = nan
+        i_out[i] = -1
+    return k
 
 
 @_jit
@@ -1487,11 +1505,8 @@ def constant_locate(
     / (ṡ₀ + ṡ)``, the ends exact; ``steps[k] = (σ₀, σ₁, t₀, t₁, ṡ₀, u, ṡ at t₀, ṡ at t₁)``."""
     k1 = keys.size - 1
     for i in range(sigma.size):
-        k = step_of(keys, 0, k1, increasing, slack, sigma[i])
+        k = _step_or_none(keys, increasing, slack, sigma, i, t_out, v_out, i_out)
         if k < 0:
-            t_out[i] = nan
-            v_out[i] = nan
-            i_out[i] = -1
             continue
         target = clamped(keys, 0, k1, slack, sigma[i])
         sa, sb, t0, t1, sd0, sdd, va, vb = (

@@ -748,7 +748,9 @@ def _assemble(
 class _Located:
     """Times and velocities of curves at the path parameters asked for, located with one
     :meth:`Curve.locate` call per curve where its inversion is compiled (point by point, so
-    each value is the one a call for that point alone gives); else one call per point."""
+    each value is the one a call for that point alone gives); else one call per point.  (The
+    values are looked up by the parameter's value: a NaN is never found and is located
+    alone; 0.0 and −0.0 share an entry, which locates the same either way.)"""
 
     def __init__(self, curves: list[Curve]):
         self.curves = curves

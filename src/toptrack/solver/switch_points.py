@@ -213,7 +213,13 @@ def _velocity_function(
     ``known``: the compiled profile at ``s``, if there is one (its columns are reused)."""
     s = np.atleast_1d(np.asarray(s, dtype=float))
     kernel = compiled_kernel(limits)
-    if known is not None and known.columns is not None and kernel is not None:
+    if (
+        known is not None
+        and known.compiled
+        and known.columns is not None
+        and kernel is not None
+        and np.array_equal(known.s, s)
+    ):
         from .kernel import velocity_known
 
         out = np.empty(s.size)
