@@ -2,9 +2,32 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from toptrack.system.callables import CallableSystem
+
+ROBOTS = {
+    "ur5": (np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0]), np.array([8, 8, 8, 12, 12, 12.0])),
+    "panda": (
+        np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
+        np.array([15, 7.5, 10, 12.5, 15, 20, 20.0]),
+    ),
+}
+"""Shipped robots for the seeded random splines: (home configuration, joint acceleration
+limits [rad/s²]) by name."""
+
+
+def robot_waypoints(system: Any, home: np.ndarray, seed: int) -> np.ndarray:
+    """Five waypoints from ``home``: a seeded random walk of ±0.4 rad a joint per waypoint,
+    kept 0.2 rad inside the system's position limits."""
+    rng = np.random.default_rng(seed)
+    lo, hi = system.position_limits
+    wp = home + np.vstack(
+        [np.zeros(len(home)), np.cumsum(rng.uniform(-0.4, 0.4, (4, len(home))), 0)]
+    )
+    return np.clip(wp, lo + 0.2, hi - 0.2)
 
 
 def random_arm(n: int, seed: int) -> tuple[CallableSystem, dict[str, np.ndarray]]:

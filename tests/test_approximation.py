@@ -183,13 +183,13 @@ def test_round_off_of_the_dynamics_does_not_block_convergence() -> None:
     at the path's scale (what the direct evaluation has too): every stretch converges, and
     the solve passes verification without a retry.  (With the stretch's scale alone: 67
     fits, two stretches evaluated directly, 2 s instead of 0.07 s.)"""
-    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from models import ROBOTS, robot_waypoints
     from toptrack.limits.base import ProjectedLimits
     from toptrack.system.urdf import UrdfSystem
 
     system = UrdfSystem.from_robot("ur5")
     home, acc = ROBOTS["ur5"]
-    wp0 = random_waypoints(system, home, 0)
+    wp0 = robot_waypoints(system, home, 0)
     nudge = 1e-5 * np.random.default_rng(0).standard_normal(wp0.shape[1])
     wp = np.insert(wp0, 2, wp0[1] + nudge, axis=0)
     path = SplinePath(wp, coordinates=system.coordinates, interpolation="pchip")

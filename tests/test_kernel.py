@@ -65,12 +65,12 @@ def _pchip_arm() -> toptrack.Problem:
 def _robot_spline(robot: str, seed: int) -> tuple[Any, SplinePath, list[Any]]:
     """A shipped robot on the crosscheck's seeded random spline, with its URDF torque and
     velocity limits and the crosscheck's joint acceleration limits: (system, path, limits)."""
-    from test_robot_crosscheck import ROBOTS, random_waypoints
+    from models import ROBOTS, robot_waypoints
     from toptrack.system.urdf import UrdfSystem
 
     system = UrdfSystem.from_robot(robot)
     home, acc = ROBOTS[robot]
-    path = SplinePath(random_waypoints(system, home, seed), coordinates=system.coordinates)
+    path = SplinePath(robot_waypoints(system, home, seed), coordinates=system.coordinates)
     limits = [
         ForceLimit(system.effort_limits),
         VelocityLimit(system.velocity_limits),

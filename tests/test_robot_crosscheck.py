@@ -21,26 +21,12 @@ from toptrack.path.explicit import SplinePath
 pytest.importorskip("pinocchio")
 pytest.importorskip("toppra")
 
+from models import ROBOTS
+from models import robot_waypoints as random_waypoints
 from test_toppra_crosscheck import toppra_duration
 from toptrack.system.urdf import UrdfSystem
 
-ROBOTS = {
-    "ur5": (np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0]), np.array([8, 8, 8, 12, 12, 12.0])),
-    "panda": (
-        np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
-        np.array([15, 7.5, 10, 12.5, 15, 20, 20.0]),
-    ),
-}
 CASES = [("ur5", 0), ("ur5", 1), ("panda", 0), ("panda", 1)]
-
-
-def random_waypoints(system: UrdfSystem, home: np.ndarray, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    lo, hi = system.position_limits  # type: ignore[misc]
-    wp = home + np.vstack(
-        [np.zeros(len(home)), np.cumsum(rng.uniform(-0.4, 0.4, (4, len(home))), 0)]
-    )
-    return np.clip(wp, lo + 0.2, hi - 0.2)
 
 
 @pytest.mark.slow
