@@ -224,6 +224,8 @@ class Curve:
     _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
     _pack: tuple[FloatArray, FloatArray, FloatArray] | bool | None = field(default=None, repr=False)
     _fast: Any = field(default=None, repr=False)
+    _span: tuple[float, float] | None = field(default=None, repr=False)
+    _order: tuple[FloatArray, bool, float] | None = field(default=None, repr=False)
 
     def steps(self) -> list[Step]:
         return [st for p in self.pieces for st in p.steps]
@@ -240,8 +242,10 @@ class Curve:
         return np.array([self.origin + float(steps[0].y0[0]), float(steps[0].y0[1])])
 
     def s_range(self) -> tuple[float, float]:
-        a, b = float(self.start_y[0]), float(self.end_y[0])
-        return min(a, b), max(a, b)
+        if self._span is None:  # (a curve is not changed once integrated: cached)
+            a, b = float(self.start_y[0]), float(self.end_y[0])
+            self._span = (min(a, b), max(a, b))
+        return self._span
 
     def _lookup(self) -> tuple[list[Step], FloatArray]:
         if self._index is None:
@@ -339,10 +343,13 @@ class Curve:
         """The steps' boundaries in σ, ascending; whether σ increases along the curve; and
         the slack at its ends (they are located events: queries within round-off of them
         are accepted).  For a curve with steps."""
-        bounds = self._lookup()[1]
-        increasing = bool(bounds[-1] >= bounds[0])
-        keys = bounds if increasing else bounds[::-1]
-        return keys, increasing, 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+        if self._order is None:
+            bounds = self._lookup()[1]
+            increasing = bool(bounds[-1] >= bounds[0])
+            keys = bounds if increasing else bounds[::-1]
+            slack = 64 * _EPS * (abs(self.origin) + float(np.max(np.abs(keys))))
+            self._order = (keys, increasing, slack)
+        return self._order
 
     def _packed(self) -> tuple[FloatArray, FloatArray, FloatArray] | None:
         """Every step's continuous-extension anchors, starts and sizes as arrays for the
@@ -358,7 +365,7 @@ class Curve:
             else:
                 note_compiled()
                 self._pack = (
-                    np.ascontiguousarray(np.stack([a() for a in anchors])),  # type: ignore[misc]
+                    np.array([a() for a in anchors], dtype=np.float64),  # type: ignore[misc]
                     np.array([st.t0 for st in steps], dtype=float),
                     np.array([st.t1 - st.t0 for st in steps], dtype=float),
                 )
