@@ -307,37 +307,38 @@ class Curve:
         """What :meth:`locate` passes to the compiled inversion (cached), or ``False``."""
         steps = self._lookup()[0]
         packed = self._packed() if steps else None
-        from .jit import jit_enabled
+        if packed is not None:
+            from .kernel import curve_locate
 
-        bridge = all(isinstance(st, ConstantStep) for st in steps)
-        if packed is None and steps and bridge and jit_enabled():  # (in closed form)
-            from .jit import note_compiled
-            from .kernel import constant_locate
-
-            note_compiled()
-
-            rows = [
-                [st.y0[0], st.y1[0], st.t0, st.t1, st.sd0, st.sdd, st.y0[1], st.y1[1]]
-                for st in steps
-                if isinstance(st, ConstantStep)
-            ]
             keys, increasing, slack = self._ordered()
-            self._fast = (
-                constant_locate,
-                np.ascontiguousarray(keys),
-                int(increasing),
-                slack,
-                (np.array(rows, dtype=float),),
-            )
-            return self._fast
-        if packed is None:
-            self._fast = False
-            return False
-        from .kernel import curve_locate
-
-        keys, increasing, slack = self._ordered()
-        self._fast = (curve_locate, np.ascontiguousarray(keys), int(increasing), slack, packed)
+            self._fast = (curve_locate, np.ascontiguousarray(keys), int(increasing), slack, packed)
+        else:
+            self._fast = self._closed_form(steps) or False
         return self._fast
+
+    def _closed_form(self, steps: list[Step]) -> tuple[Any, ...] | None:
+        """For a bridge (constant-acceleration steps only, no anchors) while compiled code is
+        in use: what :meth:`locate` passes to :func:`toptrack.solver.kernel.constant_locate`,
+        its closed form compiled; else ``None``."""
+        from .jit import jit_enabled, note_compiled
+
+        arcs = [st for st in steps if isinstance(st, ConstantStep)]
+        if not arcs or len(arcs) < len(steps) or not jit_enabled():
+            return None
+        from .kernel import constant_locate
+
+        note_compiled()
+        rows = [
+            [st.y0[0], st.y1[0], st.t0, st.t1, st.sd0, st.sdd, st.y0[1], st.y1[1]] for st in arcs
+        ]
+        keys, increasing, slack = self._ordered()
+        return (
+            constant_locate,
+            np.ascontiguousarray(keys),
+            int(increasing),
+            slack,
+            (np.array(rows, dtype=float),),
+        )
 
     def _ordered(self) -> tuple[FloatArray, bool, float]:
         """The steps' boundaries in σ, ascending; whether σ increases along the curve; and
