@@ -10,9 +10,11 @@ tests/test_robot_crosscheck.py, seed 0); the UR5 tool on a 0.3 m Cartesian line
 Ladders: toppra at 50 … 5,000 grid points (its default seidel solver, interpolation
 discretization, the same limits; a Cartesian or implicit path is handed to it as a cubic
 spline through 4,001 exact joint-space samples of the path, the usual way); toptrack at
-rtol 1e-4 … 1e-12 (``solve(..., verify=False)``: the computation of the minimum-time motion
-only, as toppra's ``compute_trajectory``; the default call with its verification is timed
-separately, the median of 3–5 runs).
+rtol 1e-4 … 1e-12 (``solve(Problem(...), verify=False)``: the problem's validation — the mass
+matrix along the path, the position limits — and the computation of the minimum-time motion,
+as toppra's runs build a ``TOPPRA`` instance and call ``compute_trajectory``; the path and the
+limits are built once for both; the default call with its verification is timed separately,
+the median of 3–5 runs).
 
 Each entry is the median wall time of ``--repeat`` runs after one warm-up run, the peak of
 memory allocated during one run (tracemalloc: Python and numpy allocations), and the relative
@@ -33,6 +35,7 @@ time) and prints the table.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import statistics
@@ -262,7 +265,9 @@ def bench_one(b: Bench, repeat: int) -> None:
     for r in TOPTRACK_RTOL:
 
         def ours(r: float = r) -> float:
-            d = toptrack.solve(b.problem, rtol=r, verify=False).duration
+            # a new Problem each time: its validation is part of the cost, as toppra's
+            # instance is built in each of its runs
+            d = toptrack.solve(dataclasses.replace(b.problem), rtol=r, verify=False).duration
             return float("nan") if d is None else d
 
         value, wall, mem = timed(ours, repeat)
@@ -273,11 +278,11 @@ def bench_one(b: Bench, repeat: int) -> None:
         b.rows.append(("toppra", f"N = {n}", value, abs(value - ref) / ref, wall, mem))
         print(f"   toppra N={n}: {value:.12f} {b.rows[-1][3]:.1e} {wall * 1e3:.2f} ms")
     # the default call (with its verification): the median of a few runs after a warm-up
-    sol = toptrack.solve(b.problem)
+    sol = toptrack.solve(dataclasses.replace(b.problem))
     walls = []
     for _ in range(max(3, min(repeat, 5))):
         t0 = time.perf_counter()
-        toptrack.solve(b.problem)
+        toptrack.solve(dataclasses.replace(b.problem))
         walls.append(time.perf_counter() - t0)
     b.rows.append(
         (

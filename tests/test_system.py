@@ -8,6 +8,8 @@ with the seed paper's eq. 25 inertias).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -172,3 +174,64 @@ def test_solving_with_numeric_callables_gives_the_reference_time(variant: str) -
     sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit([3.0, 0.65])]), simulate=False)
     assert sol.duration == pytest.approx(phase_plane_min_time(3.0, 0.65)[0], rel=1e-9)
     assert sol.checks.relative_violations["force"] < 1e-12
+
+
+def _line_problem(mass_matrix: list[list[str]]) -> tuple[TensorSystem, Any]:
+    """A straight joint-space path q = (s, 0.3 s), s ∈ [0, 1], for a metric given by
+    expressions (no potential); returns the system and the path."""
+    from toptrack.path.explicit import CallablePath
+
+    system = TensorSystem(["x", "y"], mass_matrix)
+    path = CallablePath(
+        lambda s: np.column_stack([s, 0.3 * s]),
+        lambda s: np.tile([1.0, 0.3], (len(s), 1)),
+        lambda s: np.zeros((len(s), 2)),
+        0.0,
+        1.0,
+        system.coordinates,
+    )
+    return system, path
+
+
+def test_a_singular_metric_between_samples_is_found() -> None:
+    """M = diag((x − c)², 1) is singular only at x = c, half-way between two of the 257
+    samples (k/256), where every sample sees λ_min ≥ (0.5/256)² ≈ 3.8e-6, far above the
+    singular threshold: only the refinement between samples can find it, at q = (c, 0.3 c)."""
+    from toptrack import Problem
+    from toptrack.limits import ForceLimit, Limit
+
+    c = 100.5 / 256
+    system, path = _line_problem([[f"(x - {c!r})**2", "0"], ["0", "1"]])
+    lam = np.linalg.eigvalsh(system.mass_matrix(path.evaluate(np.linspace(0, 1, 257))[0]))
+    assert lam[:, 0].min() > 3e-6  # no sample sees it
+    limits: list[Limit] = [ForceLimit([1.0, 1.0])]
+    with pytest.raises(DynamicsError, match=r"is singular .* q = \[0\.39257") as info:
+        Problem(system, path, limits)
+    assert info.value.field == "system.mass_matrix"
+
+
+def test_a_well_conditioned_metric_is_not_refined() -> None:
+    """M = [[2 + cos 6x, 0.1], [0.1, 1]] on the line has an interior local minimum of
+    λ_min/λ_max (at x = π/6), which the check refines unless the bound between samples
+    rules a singular point out: here λ_min ≥ 0.99 while the bound on its dip between samples
+    (twice h² max‖M″‖ / 8 with ‖M″‖ ≤ 36, h = 1/256) is ~1.4e-4 — so the mass matrix is
+    evaluated at the 257 samples and nowhere else (a refinement evaluates it at ~20 single
+    points)."""
+    from toptrack import Problem
+    from toptrack.limits import ForceLimit, Limit
+
+    system, path = _line_problem([["2 + cos(6*x)", "0.1"], ["0.1", "1"]])
+    lam = np.linalg.eigvalsh(system.mass_matrix(path.evaluate(np.linspace(0, 1, 257))[0]))
+    ratio = lam[:, 0] / lam[:, -1]
+    assert np.any((ratio[1:-1] <= ratio[:-2]) & (ratio[1:-1] <= ratio[2:]))  # one to refine
+    calls: list[int] = []
+    plain = system.mass_matrix
+
+    def counted(q: Any) -> Any:
+        calls.append(int(np.prod(np.shape(q)[:-1])))
+        return plain(q)
+
+    system.mass_matrix = counted  # type: ignore[method-assign]
+    limits: list[Limit] = [ForceLimit([1.0, 1.0])]
+    Problem(system, path, limits)
+    assert calls == [257]

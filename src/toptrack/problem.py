@@ -133,16 +133,31 @@ def _conditioning(system: System, path: Path, s: np.ndarray) -> np.ndarray:
 def _check_metric_along(system: System, path: Path) -> None:
     """The mass matrix must be symmetric positive definite all along the path.
 
-    Checked at 257 points, then each local minimum of ``λ_min/λ_max`` is refined by a bounded
-    scalar minimization, so an isolated singular point between samples is found too.
+    Checked at 257 points; between two samples ``h`` apart, ``λ_min`` is at least the smaller
+    sampled value less ``h² max‖M″‖₂ / 8`` (``λ_min`` is concave in ``M`` and ``M`` departs
+    from its chord by at most that — Weyl's inequality), ``λ_max`` at most the larger plus
+    it.  Only where that does not keep ``λ_min/λ_max`` above the singular threshold is a
+    local minimum of the ratio refined by a bounded scalar minimization, so an isolated
+    singular point between samples is still found.  ``max‖M″‖`` is estimated, as the
+    position check does, by twice the largest sampled second difference (Frobenius norm, an
+    upper bound of the spectral one).
     """
     from .integrate.scalar import minimize_bounded
+    from .system.base import SINGULAR_METRIC
 
     s = np.linspace(path.s_start, path.s_end, 257)
     q = path.evaluate(s)[0]
-    system.check_metric(q)  # symmetric, finite, positive definite at the samples
-    ratio = _conditioning(system, path, s)
+    m = system.mass_matrix(q)
+    eig = system.metric_spectrum(q, m)  # symmetric, finite, positive definite at the samples
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = eig[:, 0] / np.abs(eig[:, -1])
+    second = m[2:] - 2.0 * m[1:-1] + m[:-2]  # h² M″ (to second order)
+    rise = 2.0 * float(np.max(np.sqrt(np.sum(second * second, axis=(1, 2))))) / 8.0
+    low = np.minimum(eig[:-1, 0], eig[1:, 0]) - rise  # on each interval between samples
+    high = np.maximum(eig[:-1, -1], eig[1:, -1]) + rise
+    safe = low > SINGULAR_METRIC * np.maximum(high, 1e-300)
     interior = np.nonzero((ratio[1:-1] <= ratio[:-2]) & (ratio[1:-1] <= ratio[2:]))[0] + 1
+    interior = interior[~(safe[interior - 1] & safe[interior])]
     for i in interior[np.argsort(ratio[interior])][:4]:
         x, _ = minimize_bounded(
             lambda x: float(_conditioning(system, path, np.array([x]))[0]),

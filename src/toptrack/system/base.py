@@ -89,13 +89,26 @@ class System(ABC):
         b = b + self.velocity_term(qq, dqq)
         return a, b, self.gravity(qq)
 
-    def check_metric(self, q: ArrayLike, field: str = "system.mass_matrix") -> None:
+    _metric_field = "system.mass_matrix"
+    """The field a bad mass matrix is reported against (the input it comes from)."""
+
+    def check_metric(self, q: ArrayLike, field: str | None = None) -> None:
         """Raise :class:`DynamicsError` unless ``M(q)`` is symmetric positive definite at ``q``.
 
-        ``q`` may hold many configurations (``(N, n)``); the first bad one is reported.
+        ``q`` may hold many configurations (``(N, n)``); the first bad one is reported, against
+        ``field`` (default: the input the system's mass matrix comes from).
         """
         qq = np.atleast_2d(np.asarray(q, dtype=float))
-        m = self.mass_matrix(qq)
+        self.metric_spectrum(qq, self.mass_matrix(qq), field)
+
+    def metric_spectrum(self, q: ArrayLike, m: ArrayLike, field: str | None = None) -> FloatArray:
+        """The eigenvalues (ascending, ``(N, n)``) of the mass matrices ``m = M(q)``
+        (``(N, n, n)``, at the configurations ``q``, ``(N, n)``), after the checks of
+        :meth:`check_metric`: :class:`DynamicsError` unless each is finite, symmetric and
+        positive definite (``λ_min > SINGULAR_METRIC λ_max``)."""
+        field = field or self._metric_field
+        qq = np.atleast_2d(np.asarray(q, dtype=float))
+        m = np.asarray(m, dtype=float).reshape(qq.shape[0], self.n, self.n)
         if not np.all(np.isfinite(m)):
             k = int(np.nonzero(~np.all(np.isfinite(m), axis=(1, 2)))[0][0])
             raise DynamicsError(field, f"is not finite at q = {_fmt(qq[k])}", m[k].tolist())
@@ -106,7 +119,7 @@ class System(ABC):
             k = int(bad[0])
             raise DynamicsError(field, f"is not symmetric at q = {_fmt(qq[k])}", m[k].tolist())
         eig = np.linalg.eigvalsh(m)
-        bad = np.nonzero(eig[:, 0] <= 1e-12 * np.maximum(eig[:, -1], 1e-300))[0]
+        bad = np.nonzero(eig[:, 0] <= SINGULAR_METRIC * np.maximum(eig[:, -1], 1e-300))[0]
         if bad.size:
             k = int(bad[0])
             raise DynamicsError(
@@ -115,6 +128,11 @@ class System(ABC):
                 f"(eigenvalues {_fmt(eig[k])})",
                 m[k].tolist(),
             )
+        return np.asarray(eig, dtype=float)
+
+
+SINGULAR_METRIC = 1e-12
+"""A mass matrix with ``λ_min ≤ SINGULAR_METRIC · λ_max`` counts as singular."""
 
 
 def _fmt(x: ArrayLike) -> str:

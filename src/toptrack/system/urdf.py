@@ -341,11 +341,13 @@ class UrdfSystem(System):
             out[2].reshape(*lead, self.n),
         )
 
-    def check_metric(self, q: ArrayLike, field: str = "system.urdf") -> None:
+    _metric_field = "system.urdf"
+
+    def metric_spectrum(self, q: ArrayLike, m: ArrayLike, field: str | None = None) -> FloatArray:
         try:
-            super().check_metric(q, field)
-        except DynamicsError as exc:
-            raise DynamicsError(field, exc.reason, str(self.urdf)) from None
+            return super().metric_spectrum(q, m, field)
+        except DynamicsError as exc:  # (the offending value: the model's file)
+            raise DynamicsError(exc.field, exc.reason, str(self.urdf)) from None
 
     @classmethod
     def from_robot(
