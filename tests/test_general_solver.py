@@ -185,3 +185,32 @@ def test_a_curve_landing_on_a_knot_through_round_off_does_not_chatter() -> None:
     )
     assert curve.end in ("path_end", "mvc", "stall"), curve.end_detail
     assert curve.s_range()[0] < knot
+
+
+def test_the_envelope_finds_a_crossing_inside_one_step_of_both_curves() -> None:
+    """Three constant-acceleration arcs (one step each; ṡ² linear in s): A from (0, 1) to
+    (1, 2), B from (0.4, 3) to (1, 1.5), C from (1, 1.5) to (2, 1).  On [0.4, 1] A is lower at
+    the midpoint, B at the end: they cross inside that one interval, where 1 + 3s =
+    9 − 11.25 (s − 0.4), s = 12.5 / 14.25 (closed form).  The lower envelope is A, B, C with
+    the switches there and at 1 — judging the interval by its midpoint alone gave A up to 1,
+    then C: a jump from 2 to 1.5 (it happened at a knot of a PCHIP path once the steps no
+    longer shrank towards the knot)."""
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.curves import bridge_curve
+    from toptrack.solver.phase_plane import _envelope
+
+    problem = double_integrator(2.0, [AccelerationLimit([1.0])])
+    limits = ProjectedLimits(problem.system, problem.path, problem.limits)
+    arcs = [
+        bridge_curve(limits, 0.0, 1.0, 1.0, 2.0, "A"),
+        bridge_curve(limits, 0.4, 3.0, 1.0, 1.5, "B"),
+        bridge_curve(limits, 1.0, 1.5, 2.0, 1.0, "C"),
+    ]
+    pieces, gap = _envelope(arcs, 0.0, 2.0, 2.0)
+    assert gap is None
+    assert [p[0] for p in pieces] == [0, 1, 2]
+    crossing = 12.5 / 14.25
+    assert pieces[0][2] == pytest.approx(crossing, rel=1e-12)
+    assert pieces[1][1] == pytest.approx(crossing, rel=1e-12)
+    assert pieces[1][2] == pytest.approx(1.0, rel=1e-12)
+    assert (pieces[0][1], pieces[2][2]) == (0.0, 2.0)

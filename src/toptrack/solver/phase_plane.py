@@ -30,6 +30,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..integrate.scalar import brentq
 from ..limits.base import ProjectedLimits
@@ -53,6 +54,8 @@ from .switch_points import (
     find_switch_points,
 )
 from .time_law import Segment, TimeLaw
+
+FloatArray = NDArray[np.float64]
 
 __all__ = ["Arc", "PhasePlaneResult", "solve_phase_plane"]
 
@@ -552,21 +555,65 @@ def _envelope(
             keep.append(float(x))
     keep[-1] = float(s_end)
     pts = np.asarray(keep)
-    # every curve at every interval's midpoint (one vectorized inversion per curve); the
-    # lowest covering curve wins, the first one on ties
-    a_pts, b_pts = pts[:-1], pts[1:]
-    mids = 0.5 * (a_pts + b_pts)
-    table = np.full((len(curves), mids.size), np.inf)
-    for i, (c, (lo, hi)) in enumerate(zip(curves, spans, strict=True)):
-        cover = (lo - slack <= a_pts) & (b_pts <= hi + slack) & (hi > lo)
-        if np.any(cover):
-            v = c.velocity_at(mids[cover])
-            table[i, cover] = np.where(np.isfinite(v), v, np.inf)
-    gaps = np.nonzero(np.all(np.isinf(table), axis=0))[0]
-    if gaps.size:
-        k = int(gaps[0])
-        return [], (float(a_pts[k]), float(b_pts[k]))
-    best: list[int] = [int(i) for i in np.argmin(table, axis=0)]
+
+    def velocity(c: Curve, x: float) -> float:
+        return float(c.velocity_at(np.array([x]))[0])
+
+    # the lowest covering curve at each interval's midpoint wins it (the first one on ties)
+    for _round in range(8):
+        a_pts, b_pts = pts[:-1], pts[1:]
+        mids = 0.5 * (a_pts + b_pts)
+        table = np.full((len(curves), mids.size), np.inf)
+        for i, (c, (lo, hi)) in enumerate(zip(curves, spans, strict=True)):
+            cover = (lo - slack <= a_pts) & (b_pts <= hi + slack) & (hi > lo)
+            if np.any(cover):
+                v = c.velocity_at(mids[cover])
+                table[i, cover] = np.where(np.isfinite(v), v, np.inf)
+        gaps = np.nonzero(np.all(np.isinf(table), axis=0))[0]
+        if gaps.size:
+            k = int(gaps[0])
+            return [], (float(a_pts[k]), float(b_pts[k]))
+        best: list[int] = [int(i) for i in np.argmin(table, axis=0)]
+        # The intervals are the curves' steps, and one step may hold a crossing: a third
+        # curve lower than the winner at an end of its interval.  That shows where the
+        # winner changes from one interval to the next without the two meeting (the pieces
+        # below would jump there): only there are the ends looked at, and such an interval
+        # is split at the crossing.
+        splits: list[float] = []
+        for i in range(len(best) - 1):
+            if best[i] == best[i + 1]:
+                continue
+            x = float(pts[i + 1])
+            ca, cb = curves[best[i]], curves[best[i + 1]]
+            (la, ha), (lb, hb) = spans[best[i]], spans[best[i + 1]]
+            va = velocity(ca, min(max(x, la), ha))
+            vb = velocity(cb, min(max(x, lb), hb))
+            if not abs(va - vb) > 1e-9 * max(abs(va), abs(vb)):
+                continue  # (they meet there)
+            m0, m1 = float(mids[i]), float(mids[i + 1])
+            x0, x1 = max(m0, la, lb), min(m1, ha, hb)
+            pair = _Gap(ca, cb)
+            if x0 < x1 and pair(x0) * pair(x1) < 0:
+                continue  # (they cross nearby: found below)
+            for j, own in ((i, best[i]), (i + 1, best[i + 1])):
+                lo_o, hi_o = spans[own]
+                v_own = velocity(curves[own], min(max(x, lo_o), hi_o))
+                for other in np.nonzero(np.isfinite(table[:, j]))[0]:
+                    lo_c, hi_c = spans[other]
+                    if other == own or not v_own > velocity(curves[other], min(max(x, lo_c), hi_c)):
+                        continue
+                    x0, x1 = sorted((float(mids[j]), x))
+                    x0, x1 = max(x0, lo_o, lo_c), min(x1, hi_o, hi_c)
+                    gap = _Gap(curves[own], curves[other])
+                    if x0 < x1 and gap(x0) * gap(x1) < 0:
+                        y = float(
+                            brentq(gap, x0, x1, xtol=4 * _EPS * max(abs(x0), tol), rtol=4 * _EPS)
+                        )
+                        if np.min(np.abs(pts - y)) > slack:
+                            splits.append(y)
+        if not splits or _round == 7:
+            break
+        pts = np.unique(np.concatenate([pts, splits]))
     pieces: list[tuple[int, float, float]] = []
     start = float(pts[0])
     for i in range(len(best)):
@@ -596,6 +643,17 @@ def _envelope(
         pieces.append((best[i], start, end))
         start = end
     return pieces, None
+
+
+class _Gap:
+    """``ṡ`` of one curve less that of another at a path parameter."""
+
+    def __init__(self, a: Curve, b: Curve):
+        self.a, self.b = a, b
+
+    def __call__(self, x: float) -> float:
+        at = np.array([x])
+        return float(self.a.velocity_at(at)[0] - self.b.velocity_at(at)[0])
 
 
 def _assemble(
