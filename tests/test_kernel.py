@@ -1013,3 +1013,103 @@ def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
         ]
         found += len(reused)
     assert found >= 4
+
+
+def test_the_right_hand_side_continues_its_stretch_past_the_breakpoint() -> None:
+    """Past the edge of its window (the stretch between two breakpoints a curve is on) the
+    compiled right-hand side ``kernel.accel`` continues that stretch's Chebyshev series —
+    checked against numpy's ``chebval`` of the same coefficients at the same x > 1
+    (independent arithmetic) — not the next stretch's series and not the value at the edge
+    (a kink: steps shrank towards every knot) — on a PCHIP path, whose q″ jumps at the
+    knots, so that the two sides' series differ; inside the window it is the plain
+    evaluation, bitwise; past ``EXTEND`` stretch widths, NaN (the step shrinks)."""
+    from numpy.polynomial import chebyshev
+
+    from toptrack.solver.curves import compiled_kernel
+
+    limits = ChebyshevLimits(_pchip_arm().projected_limits())  # (q″ jumps at the knots)
+    k = compiled_kernel(limits)
+    row, order_ = 1, 2  # a torque row
+    acols = k.active_columns(row, order_)
+    bound, sd = float(limits.evaluate(np.array([0.3])).hi[0, row]), 0.7
+    bp = float(limits.breakpoints[0])
+    j = int(np.searchsorted(k.edges, bp)) - 1  # the stretch ending at the breakpoint
+    assert k.edges[j + 1] == bp
+    lo, hi = float(k.edges[j]), bp
+    wlo = -np.inf if j == 0 else float(np.nextafter(lo, np.inf))  # (as curves._window)
+    whi = float(np.nextafter(bp, -np.inf))
+    width = hi - lo
+    buf = np.empty(4)
+
+    def accel(s: float) -> float:
+        return float(
+            kernel.accel(k.edges, k.coef, k.ndeg, acols, order_, bound, 0.0, wlo, whi, s, sd, buf)
+        )
+
+    def series(s: float, stretch: int) -> float:
+        a_, b_, c_, d_ = (
+            chebyshev.chebval(
+                (2 * s - (k.edges[stretch] + k.edges[stretch + 1]))
+                / (k.edges[stretch + 1] - k.edges[stretch]),
+                k.coef[stretch, : k.ndeg[stretch], col],
+            )
+            for col in acols
+        )
+        return float((bound - b_ * sd * sd - d_ * sd - c_) / a_)
+
+    for frac in (0.001, 0.01, 0.03, 0.09):
+        s = bp + frac * width
+        got = accel(s)
+        assert got == pytest.approx(series(s, j), rel=1e-11, abs=1e-12)
+        assert abs(got - accel(whi)) > 1e-9 * abs(got)  # (not the edge's value)
+        assert abs(got - series(s, j + 1)) > 1e-6 * abs(got)  # (not the next stretch)
+    assert math.isnan(accel(bp + (kernel.EXTEND + 0.01) * width))
+    inside = lo + 0.6 * width
+    cols = np.asarray(acols, dtype=np.int64)
+    kernel.columns(k.edges, k.coef, k.ndeg, inside, cols, buf)
+    plain = float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
+    assert accel(inside) == plain
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_a_curve_crosses_a_breakpoint_without_shrinking_its_steps(robot: str) -> None:
+    """Every compiled piece that ends on a breakpoint reaches it in one step from where the
+    steps were of their own size: at most two steps start within 1 % of a stretch's width
+    before the knot.  (With the right-hand side held at the window's edge beyond it, the
+    steps halved down to ~1e-6 there — six to nine steps per knot on these splines.)"""
+    system, path, limits = _robot_spline(robot, 0)
+    logged: list[Any] = []
+    import toptrack.solver.phase_plane as pp
+
+    original = pp.integrate_curve
+
+    def logging(*args: Any, **kwargs: Any) -> Any:
+        curve = original(*args, **kwargs)
+        logged.append(curve)
+        return curve
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(pp, "integrate_curve", logging)
+    try:
+        sol = toptrack.solve(toptrack.Problem(system, path, limits), verify=False)
+    finally:
+        mp.undo()
+    assert sol.status == "optimal"
+    bps = np.asarray(path.breakpoints, dtype=float)
+    width = float(np.min(np.diff(np.concatenate([[path.s_start], bps, [path.s_end]]))))
+    crossings = 0
+    for curve in logged:
+        for piece in curve.pieces[:-1]:
+            if not piece.steps:
+                continue
+            end = curve.origin + float(piece.steps[-1].y1[0])
+            if not np.any(np.abs(bps - end) <= 1e-12):
+                continue
+            crossings += 1
+            near = [
+                st
+                for st in piece.steps
+                if abs(curve.origin + float(st.y0[0]) - end) <= 0.01 * width
+            ]
+            assert len(near) <= 2, [float(st.h) for st in piece.steps]
+    assert crossings >= 3

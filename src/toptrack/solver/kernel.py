@@ -119,6 +119,9 @@ tab_a, tab_b, tab_e, tab_c = _TAB_A, _TAB_B, _TAB_E, _TAB_C
 cheb, cheb_w = _CHEB, _CHEB_W
 order = _ORDER
 margin = _MARGIN
+EXTEND = 0.25
+"""How far past a window's edge (a breakpoint) the right-hand side continues the window's
+last stretch, in widths of that stretch (see :func:`accel`)."""
 nan = math.nan
 inf = math.inf
 
@@ -161,12 +164,17 @@ def columns(
     columns' recurrences interleaved at a time (independent chains, ~2.5× faster than one
     after the other; each column's arithmetic is the same)."""
     k, x = position(edges, s)
-    nc = cols.size
     if not (abs(x) <= 1.0 + 2.0 * margin):
-        for i in range(nc):
+        for i in range(cols.size):
             out[i] = nan
         return
-    n = ndeg[k]
+    clenshaw(coef, ndeg[k], k, x, cols, out)
+
+
+@_jit
+def clenshaw(coef: FloatArray, n: int, k: int, x: float, cols: IntArray, out: FloatArray) -> None:
+    """Stretch ``k``'s Chebyshev series (``n`` terms) of the columns ``cols`` at ``x``."""
+    nc = cols.size
     x2 = 2.0 * x
     for i0 in range(0, nc, 4):
         c0 = cols[i0]
@@ -360,8 +368,23 @@ def accel(
     buf: FloatArray,
 ) -> float:
     """``s̈`` with the active row at its bound (``order_ = 2``: columns a, b, c, d of the
-    row; ``1``: columns e, e′ of the followed velocity row)."""
-    columns(edges, coef, ndeg, clip(origin + sigma, wlo, whi), acols, buf)
+    row; ``1``: columns e, e′ of the followed velocity row).
+
+    Beyond the window ``[wlo, whi]`` (the stretch between two breakpoints the curve is on)
+    the window's last stretch's series is continued, up to :data:`EXTEND` of its width (NaN
+    further: the step shrinks): a step across a breakpoint sees one smooth right-hand side,
+    and the breakpoint is located on its continuous extension, as an event."""
+    s = origin + sigma
+    if wlo <= s <= whi:
+        columns(edges, coef, ndeg, s, acols, buf)
+    else:
+        k, x = position(edges, clip(s, wlo, whi))
+        lo, hi = edges[k], edges[k + 1]
+        x = (2.0 * s - (lo + hi)) / (hi - lo)
+        if abs(x) <= 1.0 + 2.0 * EXTEND:
+            clenshaw(coef, ndeg[k], k, x, acols, buf)
+        else:
+            return nan
     if order_ == 2:
         return float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
     return float(-buf[1] * sd * sd / buf[0])
