@@ -235,3 +235,38 @@ def test_a_well_conditioned_metric_is_not_refined() -> None:
     limits: list[Limit] = [ForceLimit([1.0, 1.0])]
     Problem(system, path, limits)
     assert calls == [257]
+
+
+def test_a_singular_metric_in_the_first_interval_is_found() -> None:
+    """M = diag((x − c)², 1) with c = 0.3 h (h = 1/256, the sampling): the sampled ratio
+    λ_min/λ_max rises from the path's start, so no sampled local minimum brackets c; the
+    first interval, which the bound between samples does not clear, is refined."""
+    from toptrack import Problem
+    from toptrack.limits import ForceLimit, Limit
+
+    c = 0.3 / 256
+    system, path = _line_problem([[f"(x - {c!r})**2", "0"], ["0", "1"]])
+    limits: list[Limit] = [ForceLimit([1.0, 1.0])]
+    with pytest.raises(DynamicsError, match=r"is singular .* q = \[0\.00117187"):
+        Problem(system, path, limits)
+
+
+def test_a_urdf_system_reports_its_model_file() -> None:
+    """A bad mass matrix of a URDF system is reported against ``system.urdf``, with the
+    model's file as the offending value (the check along the path, which takes the matrices
+    it evaluated, translates as ``check_metric`` does)."""
+    from toptrack import Problem
+    from toptrack.limits import ForceLimit, Limit
+    from toptrack.path.explicit import SplinePath
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot("ur5")
+    path = SplinePath(np.array([np.zeros(6), np.full(6, 0.3)]), coordinates=system.coordinates)
+    system.mass_matrix = lambda q: np.zeros((*np.shape(q)[:-1], 6, 6))  # type: ignore[method-assign]
+    limits: list[Limit] = [ForceLimit(system.effort_limits)]
+    for call in (lambda: Problem(system, path, limits), lambda: system.check_metric(np.zeros(6))):
+        with pytest.raises(DynamicsError) as info:
+            call()
+        assert info.value.field == "system.urdf"
+        assert info.value.value == str(system.urdf)
+        assert "singular or not positive definite" in info.value.reason

@@ -137,10 +137,12 @@ def _check_metric_along(system: System, path: Path) -> None:
     sampled value less ``h² max‖M″‖₂ / 8`` (``λ_min`` is concave in ``M`` and ``M`` departs
     from its chord by at most that — Weyl's inequality), ``λ_max`` at most the larger plus
     it.  Only where that does not keep ``λ_min/λ_max`` above the singular threshold is a
-    local minimum of the ratio refined by a bounded scalar minimization, so an isolated
-    singular point between samples is still found.  ``max‖M″‖`` is estimated, as the
-    position check does, by twice the largest sampled second difference (Frobenius norm, an
-    upper bound of the spectral one).
+    local minimum of the ratio (or the first or last interval) refined by a bounded scalar
+    minimization, so an isolated singular point between samples is still found.
+    ``max‖M″‖`` is *estimated*, by twice the largest sampled second difference (Frobenius
+    norm, an upper bound of the spectral one): a metric with detail finer than the sampling
+    (aliased away by it) is not seen — as it was not before, unless among the four smallest
+    sampled minima.
     """
     from .integrate.scalar import minimize_bounded
     from .system.base import SINGULAR_METRIC
@@ -158,11 +160,14 @@ def _check_metric_along(system: System, path: Path) -> None:
     safe = low > SINGULAR_METRIC * np.maximum(high, 1e-300)
     interior = np.nonzero((ratio[1:-1] <= ratio[:-2]) & (ratio[1:-1] <= ratio[2:]))[0] + 1
     interior = interior[~(safe[interior - 1] & safe[interior])]
-    for i in interior[np.argsort(ratio[interior])][:4]:
+    brackets = [(s[i - 1], s[i + 1]) for i in interior[np.argsort(ratio[interior])][:4]]
+    # (the end intervals: a minimum there is not a sampled local one)
+    brackets += [(s[k], s[k + 1]) for k in sorted({0, len(safe) - 1}) if not safe[k]]
+    for lo, hi in brackets:
         x, _ = minimize_bounded(
             lambda x: float(_conditioning(system, path, np.array([x]))[0]),
-            s[i - 1],
-            s[i + 1],
+            lo,
+            hi,
             xatol=1e-14 * (path.s_end - path.s_start),
         )
         system.check_metric(path.evaluate(np.array([x]))[0])

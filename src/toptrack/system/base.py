@@ -105,10 +105,16 @@ class System(ABC):
         """The eigenvalues (ascending, ``(N, n)``) of the mass matrices ``m = M(q)``
         (``(N, n, n)``, at the configurations ``q``, ``(N, n)``), after the checks of
         :meth:`check_metric`: :class:`DynamicsError` unless each is finite, symmetric and
-        positive definite (``λ_min > SINGULAR_METRIC λ_max``)."""
+        positive definite (``λ_min > SINGULAR_METRIC λ_max``).  The check along a path uses
+        this (with the matrices it already has), so a subclass changes the check here, not
+        in :meth:`check_metric`."""
         field = field or self._metric_field
         qq = np.atleast_2d(np.asarray(q, dtype=float))
-        m = np.asarray(m, dtype=float).reshape(qq.shape[0], self.n, self.n)
+        m = np.asarray(m, dtype=float)
+        if m.shape != (qq.shape[0], self.n, self.n):
+            raise DynamicsError(
+                field, f"must give {self.n}×{self.n} matrices", f"an array of shape {m.shape}"
+            )
         if not np.all(np.isfinite(m)):
             k = int(np.nonzero(~np.all(np.isfinite(m), axis=(1, 2)))[0][0])
             raise DynamicsError(field, f"is not finite at q = {_fmt(qq[k])}", m[k].tolist())
