@@ -214,3 +214,43 @@ def test_the_envelope_finds_a_crossing_inside_one_step_of_both_curves() -> None:
     assert pieces[1][1] == pytest.approx(crossing, rel=1e-12)
     assert pieces[1][2] == pytest.approx(1.0, rel=1e-12)
     assert (pieces[0][1], pieces[2][2]) == (0.0, 2.0)
+
+
+def _arcs(*ends: tuple[float, float, float, float]) -> list:  # type: ignore[type-arg]
+    """Constant-acceleration arcs (s_a, ṡ_a, s_b, ṡ_b), one step each."""
+    from toptrack.limits.base import ProjectedLimits
+    from toptrack.solver.curves import bridge_curve
+
+    problem = double_integrator(2.0, [AccelerationLimit([1.0])])
+    limits = ProjectedLimits(problem.system, problem.path, problem.limits)
+    return [bridge_curve(limits, *e, f"arc {k}") for k, e in enumerate(ends)]
+
+
+def test_the_envelope_keeps_a_genuine_jump() -> None:
+    """A from (0, 1) to (1, 2), C from (1, 1.5) to (2, 1), nothing else: no crossing to find,
+    the envelope jumps at 1 (2 → 1.5), which the assembly then reports — the search for a
+    crossing inside an interval must not invent one."""
+    from toptrack.solver.phase_plane import _envelope
+
+    pieces, gap = _envelope(_arcs((0.0, 1.0, 1.0, 2.0), (1.0, 1.5, 2.0, 1.0)), 0.0, 2.0, 2.0)
+    assert gap is None
+    assert pieces == [(0, 0.0, 1.0), (1, 1.0, 2.0)]
+
+
+@pytest.mark.xfail(strict=True, reason="known: a third curve below a meeting point is missed")
+def test_the_envelope_finds_a_curve_below_where_two_others_meet() -> None:
+    """A from (0, 1) to (1, 1.5) meets C from (1, 1.5) to (2, 1) at s = 1, while B (ṡ² = 2.1
+    on [0.4, 2]) passes below both between s = 0.88 and 1.12 (ṡ² of A is 1 + 1.25 s, of C
+    2.25 − 1.25 (s − 1): closed form).  The envelope looks at interval ends only where the
+    winner jumps, so it misses B; the solver's forward curves stop at the first backward
+    curve they meet, which keeps this configuration out of its own results (a reviewer's
+    construction, left as a known limitation)."""
+    from toptrack.solver.phase_plane import _envelope
+
+    b = math.sqrt(2.1)
+    arcs = _arcs((0.0, 1.0, 1.0, 1.5), (0.4, b, 2.0, b), (1.0, 1.5, 2.0, 1.0))
+    pieces, gap = _envelope(arcs, 0.0, 2.0, 2.0)
+    assert gap is None
+    assert [p[0] for p in pieces] == [0, 1, 2]
+    assert pieces[0][2] == pytest.approx(1.1 / 1.25, rel=1e-12)
+    assert pieces[1][2] == pytest.approx(1 + 0.15 / 1.25, rel=1e-12)

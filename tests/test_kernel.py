@@ -1018,8 +1018,9 @@ def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
 def test_the_right_hand_side_continues_its_stretch_past_the_breakpoint() -> None:
     """Past the edge of its window (the stretch between two breakpoints a curve is on) the
     compiled right-hand side ``kernel.accel`` continues that stretch's Chebyshev series —
-    checked against numpy's ``chebval`` of the same coefficients at the same x > 1
-    (independent arithmetic) — not the next stretch's series and not the value at the edge
+    checked against numpy's ``chebval`` of the same coefficients at the same |x| > 1
+    (independent arithmetic), on both sides of a knot (a forward curve's window ends there,
+    a backward one's begins) — not the other stretch's series and not the value at the edge
     (a kink: steps shrank towards every knot) — on a PCHIP path, whose q″ jumps at the
     knots, so that the two sides' series differ; inside the window it is the plain
     evaluation, bitwise; past ``EXTEND`` stretch widths, NaN (the step shrinks)."""
@@ -1032,43 +1033,50 @@ def test_the_right_hand_side_continues_its_stretch_past_the_breakpoint() -> None
     row, order_ = 1, 2  # a torque row
     acols = k.active_columns(row, order_)
     bound, sd = float(limits.evaluate(np.array([0.3])).hi[0, row]), 0.7
-    bp = float(limits.breakpoints[0])
-    j = int(np.searchsorted(k.edges, bp)) - 1  # the stretch ending at the breakpoint
-    assert k.edges[j + 1] == bp
-    lo, hi = float(k.edges[j]), bp
-    wlo = -np.inf if j == 0 else float(np.nextafter(lo, np.inf))  # (as curves._window)
-    whi = float(np.nextafter(bp, -np.inf))
-    width = hi - lo
     buf = np.empty(4)
-
-    def accel(s: float) -> float:
-        return float(
-            kernel.accel(k.edges, k.coef, k.ndeg, acols, order_, bound, 0.0, wlo, whi, s, sd, buf)
-        )
+    edges = [float(e) for e in k.edges]
 
     def series(s: float, stretch: int) -> float:
         a_, b_, c_, d_ = (
             chebyshev.chebval(
-                (2 * s - (k.edges[stretch] + k.edges[stretch + 1]))
-                / (k.edges[stretch + 1] - k.edges[stretch]),
+                (2 * s - (edges[stretch] + edges[stretch + 1]))
+                / (edges[stretch + 1] - edges[stretch]),
                 k.coef[stretch, : k.ndeg[stretch], col],
             )
             for col in acols
         )
         return float((bound - b_ * sd * sd - d_ * sd - c_) / a_)
 
-    for frac in (0.001, 0.01, 0.03, 0.09):
-        s = bp + frac * width
-        got = accel(s)
-        assert got == pytest.approx(series(s, j), rel=1e-11, abs=1e-12)
-        assert abs(got - accel(whi)) > 1e-9 * abs(got)  # (not the edge's value)
-        assert abs(got - series(s, j + 1)) > 1e-6 * abs(got)  # (not the next stretch)
-    assert math.isnan(accel(bp + (kernel.EXTEND + 0.01) * width))
-    inside = lo + 0.6 * width
-    cols = np.asarray(acols, dtype=np.int64)
-    kernel.columns(k.edges, k.coef, k.ndeg, inside, cols, buf)
-    plain = float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
-    assert accel(inside) == plain
+    bp = float(limits.breakpoints[0])
+    j = edges.index(bp)  # the stretch beginning at the breakpoint
+    # (stretch, the window just inside it as curves._window makes it, the direction past bp)
+    for own, other, direction in ((j - 1, j, 1), (j, j - 1, -1)):
+        lo, hi = edges[own], edges[own + 1]
+        wlo = -np.inf if own == 0 else float(np.nextafter(lo, np.inf))
+        whi = np.inf if own + 1 == len(edges) - 1 else float(np.nextafter(hi, -np.inf))
+        width = hi - lo
+
+        def accel(s: float, wlo: float = wlo, whi: float = whi) -> float:
+            return float(
+                kernel.accel(
+                    k.edges, k.coef, k.ndeg, acols, order_, bound, 0.0, wlo, whi, s, sd, buf
+                )
+            )
+
+        edge = whi if direction > 0 else wlo
+        for frac in (0.001, 0.01, 0.09, 0.24):
+            s = bp + direction * frac * width
+            got = accel(s)
+            assert got == pytest.approx(series(s, own), rel=1e-11, abs=1e-12)
+            assert abs(got - accel(edge)) > 1e-9 * abs(got)  # (not the edge's value)
+            assert abs(got - series(s, other)) > 1e-6 * abs(got)  # (not the other stretch)
+        assert math.isnan(accel(bp + direction * (kernel.EXTEND + 0.01) * width))
+        assert math.isnan(accel(math.nan))
+        inside = lo + 0.6 * width
+        cols = np.asarray(acols, dtype=np.int64)
+        kernel.columns(k.edges, k.coef, k.ndeg, inside, cols, buf)
+        plain = float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
+        assert accel(inside) == plain
 
 
 @pytest.mark.parametrize("robot", ["ur5", "panda"])
@@ -1076,7 +1084,8 @@ def test_a_curve_crosses_a_breakpoint_without_shrinking_its_steps(robot: str) ->
     """Every compiled piece that ends on a breakpoint reaches it in one step from where the
     steps were of their own size: at most two steps start within 1 % of a stretch's width
     before the knot.  (With the right-hand side held at the window's edge beyond it, the
-    steps halved down to ~1e-6 there — six to nine steps per knot on these splines.)"""
+    steps shrank towards every knot, to ~1e-5 in time, and restarted small: three to five
+    steps in that last 1 % on these splines, eight to ten in all.)"""
     system, path, limits = _robot_spline(robot, 0)
     logged: list[Any] = []
     import toptrack.solver.phase_plane as pp

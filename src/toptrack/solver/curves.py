@@ -12,8 +12,11 @@ located as an *event* — a root of the violated row's slack on the step's conti
 extension — so the order of the Runge–Kutta scheme is not lost at the kinks.  Events also end
 a curve: the admissible interval of ``s̈`` becomes empty (the maximum velocity curve, MVC), the
 velocity-limit curve can no longer be followed, ``ṡ`` falls to zero (stall), the end of the
-path, or the crossing of another curve (``meet``).  Integration steps never straddle a
-breakpoint of the path (a knot).
+path, or the crossing of another curve (``meet``).  A breakpoint of the path (a knot) ends
+a piece as an event too: no accepted step of a piece reaches past it (the compiled
+right-hand side continues the piece's side smoothly beyond it, so a step across the knot is
+taken at its own size and cut where it crosses; the numpy path holds the knot's value
+beyond it, and its steps shrink there).
 """
 
 from __future__ import annotations
@@ -108,8 +111,10 @@ class PhaseRhs:
         self.origin = origin
         self.n_evals = 0
         self.window = window
-        """Stretch between two breakpoints the curve is on: evaluations are clamped just
-        inside it, so a stage at a knot sees this side's coefficients (``q″`` may jump)."""
+        """Stretch between two breakpoints the curve is on: evaluations here are clamped
+        just inside it, so a stage at a knot sees this side's coefficients (``q″`` may jump);
+        the compiled right-hand side (:func:`toptrack.solver.kernel.accel`) continues this
+        side's interpolant past the edge instead."""
 
     def coefficients(self, sigma: FloatArray) -> Coefficients:
         s = self.origin + np.asarray(sigma, dtype=float)

@@ -30,7 +30,8 @@ here for its sampling of the MVC (:func:`profile_points`), its tangent and veloc
 This module (and numba with it) is imported only when a curve is first integrated, so
 ``import toptrack`` stays light; without numba, with ``TOPTRACK_NO_JIT=1`` in the
 environment, or with ``jit="off"`` (:mod:`toptrack.solver.jit`) the pure-numpy path is used,
-with the same results to round-off.
+with the same results to a tenth of the tolerance (the numpy path's steps use exact re-steps
+for their continuous extension and hold a knot's value past it, see :func:`accel`).
 """
 
 from __future__ import annotations
@@ -373,8 +374,12 @@ def accel(
     Beyond the window ``[wlo, whi]`` (the stretch between two breakpoints the curve is on)
     the window's last stretch's series is continued, up to :data:`EXTEND` of its width (NaN
     further: the step shrinks): a step across a breakpoint sees one smooth right-hand side,
-    and the breakpoint is located on its continuous extension, as an event."""
+    and the breakpoint is located as an event (the step is cut there; its part before the
+    knot depends on the continuation only through the smoothness the step's error control
+    checks)."""
     s = origin + sigma
+    if math.isnan(s):
+        return nan
     if wlo <= s <= whi:
         columns(edges, coef, ndeg, s, acols, buf)
     else:

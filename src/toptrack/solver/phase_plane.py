@@ -578,7 +578,10 @@ def _envelope(
         # curve lower than the winner at an end of its interval.  That shows where the
         # winner changes from one interval to the next without the two meeting (the pieces
         # below would jump there): only there are the ends looked at, and such an interval
-        # is split at the crossing.
+        # is split at the crossing.  (Where the two meet, a third curve dipping below them
+        # around the meeting point is not looked for; the forward curves stop at the first
+        # backward one they meet, so that takes a curve integrated after the meeting.
+        # Looking at every interval's ends found it, at 2-5x the envelope's cost.)
         splits: list[float] = []
         for i in range(len(best) - 1):
             if best[i] == best[i + 1]:
@@ -593,8 +596,8 @@ def _envelope(
             m0, m1 = float(mids[i]), float(mids[i + 1])
             x0, x1 = max(m0, la, lb), min(m1, ha, hb)
             pair = _Gap(ca, cb)
-            if x0 < x1 and pair(x0) * pair(x1) < 0:
-                continue  # (they cross nearby: found below)
+            if x0 < x1 and pair(x0) < 0 < pair(x1):
+                continue  # (they cross nearby: found below, on the same condition)
             for j, own in ((i, best[i]), (i + 1, best[i + 1])):
                 lo_o, hi_o = spans[own]
                 v_own = velocity(curves[own], min(max(x, lo_o), hi_o))
@@ -609,7 +612,9 @@ def _envelope(
                         y = float(
                             brentq(gap, x0, x1, xtol=4 * _EPS * max(abs(x0), tol), rtol=4 * _EPS)
                         )
-                        if np.min(np.abs(pts - y)) > slack:
+                        if np.min(np.abs(pts - y)) > slack and all(
+                            abs(y - z) > slack for z in splits
+                        ):
                             splits.append(y)
         if not splits or _round == 7:
             break
@@ -629,14 +634,8 @@ def _envelope(
             # stopped at another one may have passed below a third, integrated after it)
             x0, x1 = max(m0, la, lb), min(m1, ha, hb)
             if x0 < x1:
-
-                def diff(x: float, ca: Curve = ca, cb: Curve = cb) -> float:
-                    return float(
-                        ca.velocity_at(np.array([x]))[0] - cb.velocity_at(np.array([x]))[0]
-                    )
-
-                d0, d1 = diff(x0), diff(x1)
-                if d0 < 0 < d1:
+                diff = _Gap(ca, cb)
+                if diff(x0) < 0 < diff(x1):
                     end = float(
                         brentq(diff, x0, x1, xtol=4 * _EPS * max(abs(x0), tol), rtol=4 * _EPS)
                     )
