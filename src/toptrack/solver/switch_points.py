@@ -660,14 +660,20 @@ def _singular_points(
     s_start: float,
     s_end: float,
     cusps: list[float] | None = None,
+    columns: FloatArray | None = None,
 ) -> list[SwitchPoint]:
     """Zero-inertia points: a row's ``a_k(s)`` vanishes where the MVC is set by that row alone
     (``lo ≤ b_k ṡ² + d_k ṡ + c_k ≤ hi``).  The optimal trajectory crosses them with the slope
     from differentiating the row along it (L'Hôpital): with ``x = ṡ²``,
-    ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``."""
+    ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``.  ``columns``: the compiled
+    interpolants' columns at ``grid`` where a compiled MVC profile has them (``a_k`` is
+    column ``k``), instead of evaluating the rows there again."""
 
     length = s_end - s_start
-    co = safe_evaluate(limits, grid)
+    if columns is not None and columns.shape[0] == grid.size:
+        a_grid = columns[:, : limits.m]
+    else:
+        a_grid = safe_evaluate(limits, grid).a
     out: list[SwitchPoint] = []
     h = 1e-5 * length
     cusps = [] if cusps is None else cusps
@@ -678,7 +684,7 @@ def _singular_points(
     # move along the path) is told from a genuine zero crossing
     bound = _bound_size(limits)
     with np.errstate(divide="ignore", invalid="ignore"):
-        usage = np.where(bound > 0, np.abs(co.a) / bound, 0.0)
+        usage = np.where(bound > 0, np.abs(a_grid) / bound, 0.0)
     noise = 1e-10 * float(np.max(usage, initial=0.0))
     kernel = compiled_kernel(limits)
     if kernel is not None:
@@ -692,7 +698,7 @@ def _singular_points(
         a_lo, a_hi = around.a[: bps.size], around.a[bps.size :]
     per_row: list[tuple[int, list[float], list[float]]] = []
     for k in range(limits.m):
-        a = co.a[:, k]
+        a = a_grid[:, k]
         roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
         crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
 
@@ -942,7 +948,9 @@ def find_switch_points(
     for bp in limits.breakpoints:
         add(float(bp), "breakpoint")
     out += made()
-    out += _singular_points(limits, grid, s_start, s_end, cusps)
+    out += _singular_points(
+        limits, grid, s_start, s_end, cusps, prof.columns if prof.compiled else None
+    )
     # at coinciding candidates keep the singular one (it carries the crossing slope), then a
     # breakpoint (it carries the lower of the MVC's one-sided values, where a candidate found
     # just beside a knot carries one side's); a cusp replaces every other candidate there
