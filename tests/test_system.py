@@ -270,3 +270,35 @@ def test_a_urdf_system_reports_its_model_file() -> None:
         assert info.value.field == "system.urdf"
         assert info.value.value == str(system.urdf)
         assert "singular or not positive definite" in info.value.reason
+
+
+@pytest.mark.parametrize("urdf", [False, True])
+def test_building_a_problem_evaluates_the_path_once(urdf: bool) -> None:
+    """The checks of a new Problem (mass matrix at 257 points, position limits at 1,025,
+    the end tangents) share one evaluation of the path — at 1,025 points where the system has
+    position limits (the UR5's URDF), at 257 where it has none — which for an implicit or
+    Cartesian path is a Newton projection a point (the UR5 line's Problem() took ~156 ms
+    with three evaluations, ~82 ms with one)."""
+    from toptrack import Problem
+    from toptrack.limits import ForceLimit, Limit
+    from toptrack.path.explicit import SplinePath
+    from toptrack.system.urdf import UrdfSystem
+
+    if urdf:
+        system: Any = UrdfSystem.from_robot("ur5")
+        wp = np.array([np.zeros(6), np.full(6, 0.2), np.full(6, 0.5)])
+        path: Any = SplinePath(wp, coordinates=system.coordinates)
+        limits: list[Limit] = [ForceLimit(system.effort_limits)]
+    else:
+        system, path = _line_problem([["2 + cos(x)", "0"], ["0", "1"]])
+        limits = [ForceLimit([1.0, 1.0])]
+    calls: list[int] = []
+    plain = path.evaluate
+
+    def counted(s: Any) -> Any:
+        calls.append(int(np.size(s)))
+        return plain(s)
+
+    path.evaluate = counted
+    Problem(system, path, limits)
+    assert calls == [1025 if urdf else 257]

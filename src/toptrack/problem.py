@@ -72,9 +72,17 @@ class Problem:
                     f" {'increases' if self.path.direction > 0 else 'decreases'})",
                     value,
                 )
-        _check_metric_along(self.system, self.path)
-        _check_position_limits(self.system, self.path)
-        _check_end_tangents(self.path)
+        # the path at 1,025 points (257 without position limits): each check takes its
+        # samples from the one evaluation (257 is every fourth of 1,025, bitwise), which for
+        # an implicit or Cartesian path is a Newton projection a point
+        fine = self.system.position_limits is not None
+        s = np.linspace(self.path.s_start, self.path.s_end, 1025 if fine else 257)
+        q, dq, ddq = self.path.evaluate(s)
+        every = 4 if fine else 1
+        _check_metric_along(self.system, self.path, s[::every], q[::every])
+        if fine:
+            _check_position_limits(self.system, self.path, s, q, ddq)
+        _check_end_tangents(self.path, s[::every], dq[::every])
 
     @property
     def coordinates(self) -> tuple[str, ...]:
@@ -130,15 +138,16 @@ def _conditioning(system: System, path: Path, s: np.ndarray) -> np.ndarray:
         return np.asarray(eig[:, 0] / np.abs(eig[:, -1]), dtype=float)
 
 
-def _check_metric_along(system: System, path: Path) -> None:
+def _check_metric_along(system: System, path: Path, s: np.ndarray, q: np.ndarray) -> None:
     """The mass matrix must be symmetric positive definite all along the path.
 
-    Checked at 257 points; between two samples ``h`` apart, ``λ_min`` is at least the smaller
-    sampled value less ``h² max‖M″‖₂ / 8`` (``λ_min`` is concave in ``M`` and ``M`` departs
-    from its chord by at most that — Weyl's inequality), ``λ_max`` at most the larger plus
-    it.  Only where that does not keep ``λ_min/λ_max`` above the singular threshold is a
-    local minimum of the ratio (or the first or last interval) refined by a bounded scalar
-    minimization, so an isolated singular point between samples is still found.
+    Checked at the 257 points ``s`` (``q`` the path there); between two samples ``h`` apart,
+    ``λ_min`` is at least the smaller sampled value less ``h² max‖M″‖₂ / 8`` (``λ_min`` is
+    concave in ``M`` and ``M`` departs from its chord by at most that — Weyl's inequality),
+    ``λ_max`` at most the larger plus it.  Only where that does not keep ``λ_min/λ_max``
+    above the singular threshold is a local minimum of the ratio (or the first or last
+    interval) refined by a bounded scalar minimization, so an isolated singular point
+    between samples is still found.
     ``max‖M″‖`` is *estimated*, by twice the largest sampled second difference (Frobenius
     norm, an upper bound of the spectral one): a metric with detail finer than the sampling
     (aliased away by it) is not seen — as it was not before, unless among the four smallest
@@ -147,8 +156,6 @@ def _check_metric_along(system: System, path: Path) -> None:
     from .integrate.scalar import minimize_bounded
     from .system.base import SINGULAR_METRIC
 
-    s = np.linspace(path.s_start, path.s_end, 257)
-    q = path.evaluate(s)[0]
     m = system.mass_matrix(q)
     eig = system.metric_spectrum(q, m)  # symmetric, finite, positive definite at the samples
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -173,13 +180,15 @@ def _check_metric_along(system: System, path: Path) -> None:
         system.check_metric(path.evaluate(np.array([x]))[0])
 
 
-def _check_position_limits(system: System, path: Path) -> None:
+def _check_position_limits(
+    system: System, path: Path, s: np.ndarray, q: np.ndarray, ddq: np.ndarray
+) -> None:
     """The path must stay inside the joint position limits (when the system has them).
 
-    Sampled at 1025 points.  Between samples ``h`` apart a coordinate rises above its
-    sampled values by at most ``h² max|q″| / 8``; only where that does not already keep it
-    inside the bound is the extremum refined by a bounded scalar search, so an excursion
-    between samples is still found.
+    Sampled at the 1025 points ``s`` (``q``, ``q″`` the path there).  Between samples ``h``
+    apart a coordinate rises above its sampled values by at most ``h² max|q″| / 8``; only
+    where that does not already keep it inside the bound is the extremum refined by a
+    bounded scalar search, so an excursion between samples is still found.
     """
     limits = system.position_limits
     if limits is None:
@@ -188,8 +197,6 @@ def _check_position_limits(system: System, path: Path) -> None:
     from .integrate.scalar import minimize_bounded
 
     lower, upper = (np.asarray(x, dtype=float) for x in limits)
-    s = np.linspace(path.s_start, path.s_end, 1025)
-    q, _, ddq = path.evaluate(s)
     # twice the sampled curvature, for safety: the bound on the rise between samples
     rise = 2.0 * np.max(np.abs(ddq), axis=0) * (s[1] - s[0]) ** 2 / 8.0
     for j, name in enumerate(system.coordinates):
@@ -233,13 +240,12 @@ def _check_position_limits(system: System, path: Path) -> None:
                 )
 
 
-def _check_end_tangents(path: Path) -> None:
+def _check_end_tangents(path: Path, s: np.ndarray, dq: np.ndarray) -> None:
     """``q′`` must not vanish at an end of the path: there ``ṡ`` is not the speed of any
-    motion (every joint has ``q′_j = 0``) and the phase plane in ``s`` degenerates."""
+    motion (every joint has ``q′_j = 0``) and the phase plane in ``s`` degenerates (``dq``:
+    ``q′`` at the 257 points ``s``, whose largest norm is the scale)."""
     from .errors import PathError
 
-    s = np.linspace(path.s_start, path.s_end, 257)
-    dq = path.evaluate(s)[1]
     scale = float(np.max(np.linalg.norm(dq, axis=1)))
     for k, label in ((0, "start"), (-1, "end")):
         if not float(np.linalg.norm(dq[k])) > 1e-9 * scale:
