@@ -10,11 +10,10 @@ tests/test_robot_crosscheck.py, seed 0); the UR5 tool on a 0.3 m Cartesian line
 Ladders: toppra at 50 … 5,000 grid points (its default seidel solver, interpolation
 discretization, the same limits; a Cartesian or implicit path is handed to it as a cubic
 spline through 4,001 exact joint-space samples of the path, the usual way); toptrack at
-rtol 1e-4 … 1e-12 (``solve(Problem(...), verify=False)``: the problem's validation — the mass
-matrix along the path, the position limits — and the computation of the minimum-time motion,
-as toppra's runs build a ``TOPPRA`` instance and call ``compute_trajectory``; the path and the
-limits are built once for both; the default call with its verification is timed separately,
-the median of 3–5 runs).
+rtol 1e-4 … 1e-12 (``solve(..., verify=False)``: the computation of the minimum-time motion
+only, as toppra's ``compute_trajectory``; the default call with its verification is timed
+separately, the median of 3–5 runs; so is building the ``Problem`` — its validation along the
+path, which toppra has no counterpart of; the path and the limits are built once for both).
 
 Each entry is the median wall time of ``--repeat`` runs after one warm-up run, the peak of
 memory allocated during one run (tracemalloc: Python and numpy allocations), and the relative
@@ -265,9 +264,7 @@ def bench_one(b: Bench, repeat: int) -> None:
     for r in TOPTRACK_RTOL:
 
         def ours(r: float = r) -> float:
-            # a new Problem each time: its validation is part of the cost, as toppra's
-            # instance is built in each of its runs
-            d = toptrack.solve(dataclasses.replace(b.problem), rtol=r, verify=False).duration
+            d = toptrack.solve(b.problem, rtol=r, verify=False).duration
             return float("nan") if d is None else d
 
         value, wall, mem = timed(ours, repeat)
@@ -277,12 +274,23 @@ def bench_one(b: Bench, repeat: int) -> None:
         value, wall, mem = timed(lambda n=n: b.toppra(n), repeat)
         b.rows.append(("toppra", f"N = {n}", value, abs(value - ref) / ref, wall, mem))
         print(f"   toppra N={n}: {value:.12f} {b.rows[-1][3]:.1e} {wall * 1e3:.2f} ms")
+
     # the default call (with its verification): the median of a few runs after a warm-up
-    sol = toptrack.solve(dataclasses.replace(b.problem))
+    # building the Problem (its validation along the path: the mass matrix at 257 points, the
+    # position limits at 1,025 — for an implicit or Cartesian path a Newton projection each),
+    # timed on its own: toppra's runs get the path as a spline built outside them
+    def build() -> float:
+        dataclasses.replace(b.problem)  # (a new Problem: __post_init__ validates again)
+        return float("nan")
+
+    _, wall, mem = timed(build, repeat)
+    b.rows.append(("toptrack", "Problem() (validation)", float("nan"), float("nan"), wall, mem))
+    print(f"   toptrack Problem(): {wall * 1e3:.2f} ms")
+    sol = toptrack.solve(b.problem)
     walls = []
     for _ in range(max(3, min(repeat, 5))):
         t0 = time.perf_counter()
-        toptrack.solve(dataclasses.replace(b.problem))
+        toptrack.solve(b.problem)
         walls.append(time.perf_counter() - t0)
     b.rows.append(
         (
@@ -318,8 +326,10 @@ def write(benches: list[Bench], out_dir: str) -> str:
     for b in benches:
         for solver, setting, value, err, wall, mem in b.rows:
             mem_s = f"{mem:.1f} MB" if np.isfinite(mem) else "–"
+            value_s = f"{value:.10f}" if np.isfinite(value) else "–"
+            err_s = f"{err:.1e}" if np.isfinite(err) else "–"
             lines.append(
-                f"| {b.name} | {solver} | {setting} | {value:.10f} | {err:.1e} | "
+                f"| {b.name} | {solver} | {setting} | {value_s} | {err_s} | "
                 f"{wall * 1e3:.1f} ms | {mem_s} |"
             )
     lines.append("")
@@ -346,7 +356,7 @@ def plot(benches: list[Bench], filename: str) -> None:
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
     for ax, b in zip(axes.flat, benches, strict=False):
         for solver, style in (("toptrack", "o-"), ("toppra", "s--")):
-            pts = [r for r in b.rows if r[0] == solver and not r[1].startswith("default")]
+            pts = [r for r in b.rows if r[0] == solver and r[1].startswith(("rtol", "N ="))]
             floor = 1e-16
             ax.loglog(
                 [r[4] * 1e3 for r in pts],

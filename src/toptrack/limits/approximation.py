@@ -65,6 +65,10 @@ def _chebyshev_sum(coef: FloatArray, x: FloatArray) -> FloatArray:
     return out
 
 
+_FIRST = 32
+"""Chebyshev points a stretch's fit starts from (doubled until it converges)."""
+
+
 class _Stretch:
     """One interval ``[lo, hi]`` with its interpolant (``coef``), or ``coef = None``: direct."""
 
@@ -101,14 +105,16 @@ class ChebyshevLimits(ProjectedLimits):
         # ṡ², ṡ (a, b, d; e, e′): where the whole motion is small (a joint that creeps 1e-7
         # on one stretch), s̈ and ṡ² are large in inverse proportion, and so is the effect of
         # an absolute error of their coefficients.
-        co, dq = exact.evaluate_with_tangent(np.linspace(s0, s1, 65)[1:-1])
-        probe = np.abs(np.concatenate([self._columns(co), dq], axis=1))
-        with np.errstate(invalid="ignore"):
-            size = np.nan_to_num(np.nanmax(probe, axis=0))
+        # (the sizes over the path from the first samples of every stretch, which the fits
+        # start from: no separate probe of the path)
+        spans = list(itertools.pairwise(float(x) for x in edges))
+        first = [self._sample(lo, hi, _FIRST) for lo, hi in spans]
+        finite = [np.max(np.abs(v), axis=0) for v in first if np.all(np.isfinite(v))]
         groups = [(f, k) for f in _FIELDS2 for k in exact.kinds]
         groups += [(f, k) for f in _FIELDS1 for k in exact.vkinds]
         self.n_rows = len(groups)  # columns of the rows; then q′ (for find_cusps)
-        groups += [("q'", "path")] * dq.shape[1]
+        groups += [("q'", "path")] * exact.path.n
+        size = np.max(finite, axis=0) if finite else np.zeros(len(groups))
         group_size = {g: 0.0 for g in groups}
         for g, v in zip(groups, size, strict=True):
             group_size[g] = max(group_size[g], float(v))
@@ -118,8 +124,8 @@ class ChebyshevLimits(ProjectedLimits):
         self._groups = len(index)
         self._local = np.array([g[0] in ("a", "b", "d", "e", "ed") for g in groups])
         self.stretches: list[_Stretch] = []
-        for lo, hi in itertools.pairwise(edges):
-            self._fit(float(lo), float(hi), max_splits)
+        for (lo, hi), values in zip(spans, first, strict=True):
+            self._fit(lo, hi, max_splits, values)
         self._edges = np.array([st.lo for st in self.stretches] + [s1])
         self.direct_points = 0  # evaluations that went to the exact coefficients
         self._bounds: dict[int, tuple[FloatArray, ...]] = {}
@@ -129,18 +135,25 @@ class ChebyshevLimits(ProjectedLimits):
     def _columns(co: Coefficients) -> FloatArray:
         return np.concatenate([getattr(co, f) for f in _FIELDS2 + _FIELDS1], axis=1)
 
-    def _fit(self, lo: float, hi: float, splits: int) -> None:
-        n = 32
+    def _sample(self, lo: float, hi: float, n: int) -> FloatArray:
+        """The row columns and q′ at the ``n`` Chebyshev points of ``[lo, hi]`` (NaN where
+        the exact evaluation fails)."""
+        x = _cheb_points(n)
+        s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
+        try:
+            co, dq = self.exact.evaluate_with_tangent(s)
+            return np.concatenate([self._columns(co), dq], axis=1)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            return np.full((n, 1), np.nan)
+
+    def _fit(self, lo: float, hi: float, splits: int, values: FloatArray | None = None) -> None:
+        """Fit ``[lo, hi]`` from ``_FIRST`` points up (``values``: those samples, if taken)."""
+        n = _FIRST
         eps64 = 64 * np.finfo(float).eps
         previous: FloatArray | None = None  # the tails at half the degree
         while True:
-            x = _cheb_points(n)
-            s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
-            try:
-                co, dq = self.exact.evaluate_with_tangent(s)
-                values = np.concatenate([self._columns(co), dq], axis=1)
-            except (ValueError, np.linalg.LinAlgError, FloatingPointError):
-                values = np.full((n, 1), np.nan)
+            if values is None:
+                values = self._sample(lo, hi, n)
             if not np.all(np.isfinite(values)):
                 self.stretches.append(_Stretch(lo, hi, None))
                 return
@@ -170,6 +183,7 @@ class ChebyshevLimits(ProjectedLimits):
                 break
             previous = tail
             n *= 2
+            values = None
         if splits > 0:
             mid = 0.5 * (lo + hi)
             self._fit(lo, mid, splits - 1)
