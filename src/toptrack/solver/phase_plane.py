@@ -30,7 +30,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..integrate.scalar import brentq
 from ..limits.base import ProjectedLimits
@@ -54,8 +53,6 @@ from .switch_points import (
     find_switch_points,
 )
 from .time_law import Segment, TimeLaw
-
-FloatArray = NDArray[np.float64]
 
 __all__ = ["Arc", "PhasePlaneResult", "solve_phase_plane"]
 
@@ -556,8 +553,10 @@ def _envelope(
     keep[-1] = float(s_end)
     pts = np.asarray(keep)
 
-    def velocity(c: Curve, x: float) -> float:
-        return float(c.velocity_at(np.array([x]))[0])
+    def velocity(idx: int, x: float) -> float:
+        """``ṡ`` of curve ``idx`` at ``x``, taken on its span (it covers it to round-off)."""
+        lo, hi = spans[idx]
+        return float(curves[idx].velocity_at(np.array([min(max(x, lo), hi)]))[0])
 
     # the lowest covering curve at each interval's midpoint wins it (the first one on ties)
     for _round in range(8):
@@ -587,26 +586,21 @@ def _envelope(
             if best[i] == best[i + 1]:
                 continue
             x = float(pts[i + 1])
-            ca, cb = curves[best[i]], curves[best[i + 1]]
-            (la, ha), (lb, hb) = spans[best[i]], spans[best[i + 1]]
-            va = velocity(ca, min(max(x, la), ha))
-            vb = velocity(cb, min(max(x, lb), hb))
+            va, vb = velocity(best[i], x), velocity(best[i + 1], x)
             if not abs(va - vb) > 1e-9 * max(abs(va), abs(vb)):
                 continue  # (they meet there)
-            m0, m1 = float(mids[i]), float(mids[i + 1])
-            x0, x1 = max(m0, la, lb), min(m1, ha, hb)
-            pair = _Gap(ca, cb)
+            (la, ha), (lb, hb) = spans[best[i]], spans[best[i + 1]]
+            x0, x1 = max(float(mids[i]), la, lb), min(float(mids[i + 1]), ha, hb)
+            pair = _Gap(curves[best[i]], curves[best[i + 1]])
             if x0 < x1 and pair(x0) < 0 < pair(x1):
                 continue  # (they cross nearby: found below, on the same condition)
-            for j, own in ((i, best[i]), (i + 1, best[i + 1])):
-                lo_o, hi_o = spans[own]
-                v_own = velocity(curves[own], min(max(x, lo_o), hi_o))
+            for j, own, v_own in ((i, best[i], va), (i + 1, best[i + 1], vb)):
                 for other in np.nonzero(np.isfinite(table[:, j]))[0]:
-                    lo_c, hi_c = spans[other]
-                    if other == own or not v_own > velocity(curves[other], min(max(x, lo_c), hi_c)):
+                    if other == own or not v_own > velocity(int(other), x):
                         continue
                     x0, x1 = sorted((float(mids[j]), x))
-                    x0, x1 = max(x0, lo_o, lo_c), min(x1, hi_o, hi_c)
+                    x0 = max(x0, spans[own][0], spans[other][0])
+                    x1 = min(x1, spans[own][1], spans[other][1])
                     gap = _Gap(curves[own], curves[other])
                     if x0 < x1 and gap(x0) * gap(x1) < 0:
                         y = float(
