@@ -14,8 +14,10 @@ envelope is itself admissible.  So toptrack integrates
 * the forward curve from the initial state and from every candidate switch point (each
   stopping where it crosses a backward curve: beyond, the backward curve is lower),
 
-and assembles the optimal profile as the lower envelope of all of them.  A forward curve and a
-backward curve cross at most once (``d(F² − B²)/ds = 2(s̈_max − s̈_min) ≥ 0``), which makes
+except from a candidate that lies above a curve already integrated (the lowest candidates
+first): the curves from it stay above that curve and are not on the optimum.  It assembles
+the optimal profile as the lower envelope of all of them.  A forward curve and a backward
+curve cross at most once (``d(F² − B²)/ds = 2(s̈_max − s̈_min) ≥ 0``), which makes
 the assembly exact: each crossing is refined by Brent's method.  A part of the path no curve
 covers means a switch point was missed: the sampling is refined there, and if that fails the
 result says so (``status: failed``) rather than returning a wrong motion.
@@ -337,7 +339,7 @@ def solve_phase_plane(
             for p in found
             if all(abs(p.s - q.s) > 16 * _EPS * length or p.side != q.side for q in points)
         ]
-        # singular points and cusps first: their curves (and bridges) are always needed
+        # singular points and cusps first (their curves are needed unless dominated)
         structural = [
             p
             for p in new
@@ -357,32 +359,45 @@ def solve_phase_plane(
                     bridges.append(bridge_curve(limits, x - gap, 0.0, x, w, "cusp (rest)"))
                 else:
                     bridges.append(bridge_curve(limits, x, w, x + gap, 0.0, "cusp (rest)"))
+        # every extremal curve bounds the optimum from above (comparison principle): a
+        # point strictly above one of them is not on the optimum, and its curves are
+        # superfluous — the backward curve of a point above a backward curve stays above it
+        # (one ODE), and above a forward one too (its slope, s̈ at its minimum, is the
+        # smaller where they would meet), where that curve exists; the forward curve
+        # likewise.  Singular points, lowest first: their backward curves against the
+        # backward curves so far, then their forward curves (and bridges) against every
+        # curve so far (cusps are always kept: ṡ may jump there)
+        structural.sort(key=lambda p: (p.kind != "cusp", p.sd))
+        first_pass = []
         for p in structural:
-            (sa, va), (sb, vb) = start_states(p)
+            if p.kind == "singular" and _above(p, backward):
+                continue
+            first_pass.append(p)
             if p.side <= 0 or p.kind == "singular":
-                backward.append(curve([sa, va], MIN, f"{p.kind} switch point"))
+                backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point"))
+        so_far = CurveSet(backward)  # (one packing of the backward curves for all of these)
+        structural = []
+        for p in first_pass:
+            if p.kind == "singular" and _above(p, backward + early):
+                continue
+            structural.append(p)
+            (sa, va), (sb, vb) = start_states(p)
             if p.kind == "singular" and va > 0 and vb > 0 and sb > sa:
                 bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
             elif p.kind == "cusp" and p.side < 0 and va > 0:
                 bridges.append(bridge_curve(limits, sa, va, p.s, p.sd, "cusp (arriving)"))
             elif p.kind == "cusp" and p.side > 0 and vb > 0:
                 bridges.append(bridge_curve(limits, p.s, p.sd, sb, vb, "cusp (leaving)"))
-        so_far = CurveSet(backward)  # (one packing of the backward curves for all of these)
-        early += [
-            curve([sb, vb], MAX, f"{p.kind} switch point", so_far)
-            for p in structural
-            if p.side >= 0 or p.kind == "singular"
-            for sb, vb in [start_states(p)[1]]
-        ]
+            if p.side >= 0 or p.kind == "singular":
+                early.append(curve([sb, vb], MAX, f"{p.kind} switch point", so_far))
         if _attempt == 0:
             early += [
                 curve([x + gaps[(x, side)], 0.0], MAX, "cusp (leaving, to rest)", so_far)
                 for x, side in rest_sides
                 if side > 0
             ]
-        # every extremal curve bounds the optimum from above (comparison principle): a
-        # candidate strictly above one of them is not on the optimum, and its curves are
-        # superfluous (round-off kinks where the MVC is practically infinite, say)
+        # the other candidates likewise (round-off kinks where the MVC is practically
+        # infinite, say)
         kept = list(structural)
         bound: CurveSet | None = None  # (the curves so far, packed once until one is added)
         for p in sorted((p for p in new if p.kind not in ("singular", "cusp")), key=lambda p: p.sd):
@@ -436,6 +451,16 @@ def solve_phase_plane(
         extra = np.linspace(hole[0], hole[1], 401)
     result.status = "failed"
     return result
+
+
+def _above(p: SwitchPoint, curves: list[Curve]) -> bool:
+    """Whether the switch point ``p`` lies above (by more than 1e-6 relative) one of
+    ``curves`` that reaches its ``s``: then it is not on the optimum."""
+    with_steps = [c for c in curves if c.steps()]
+    if not with_steps:
+        return False
+    upper = float(CurveSet(with_steps).velocity_at(p.s)[0])
+    return bool(p.sd > upper * (1 + 1e-6))
 
 
 _REST_NOISE = 1e-9
