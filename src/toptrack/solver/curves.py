@@ -226,6 +226,9 @@ class Curve:
     end_row: Active | None = None
     n_steps: int = 0
     label: str = ""
+    through: tuple[float, float] | None = None
+    """For a bridge through a singular point that is wider than a few ulps (a series arc,
+    :mod:`.singular_arc`): its local time and ``s`` at the point."""
     _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
     _pack: tuple[FloatArray, FloatArray, FloatArray] | bool | None = field(default=None, repr=False)
     _fast: Any = field(default=None, repr=False)

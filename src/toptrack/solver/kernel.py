@@ -2329,6 +2329,339 @@ def meet_event(
     return nan
 
 
+# -- the analytic arc through a singular point (toptrack.solver.singular_arc) -------------
+
+ARC_TERMS = 18
+"""Taylor terms of ``ṡ²(s)`` on the arc through a singular point."""
+ARC_POINTS = 33
+"""Chebyshev–Lobatto points across the arc: its check of every row and its time integral."""
+
+
+@_jit
+def taylor_column(
+    coef: FloatArray, n: int, k: int, x0: float, col: int, scale: float, out: FloatArray
+) -> None:
+    """``out[r] = f⁽ʳ⁾(s₀)/r!`` for ``r < out.size``: the Taylor coefficients at ``x₀`` of
+    stretch ``k``'s Chebyshev series (``n`` terms) of column ``col``, ``scale = dx/ds``
+    (the series differentiated term by term, ``c′_{j−1} = c′_{j+1} + 2j c_j``, and summed
+    by Clenshaw's recurrence)."""
+    c = np.empty(n)
+    d = np.empty(n)
+    for j in range(n):
+        c[j] = coef[k, j, col]
+    m = n
+    factor = 1.0  # scaleʳ / r!
+    x2 = 2.0 * x0
+    for r in range(out.size):
+        if m <= 0:
+            out[r] = 0.0
+            continue
+        b1 = 0.0
+        b2 = 0.0
+        for j in range(m - 1, 0, -1):
+            tmp = x2 * b1 - b2 + c[j]
+            b2 = b1
+            b1 = tmp
+        out[r] = (x0 * b1 - b2 + c[0]) * factor
+        nd = m - 1
+        if nd == 0:
+            m = 0
+            continue
+        d[nd - 1] = 2.0 * nd * c[nd]
+        if nd >= 2:
+            d[nd - 2] = 2.0 * (nd - 1) * c[nd - 1]
+        for j in range(nd - 3, -1, -1):
+            d[j] = d[j + 2] + 2.0 * (j + 1) * c[j + 1]
+        d[0] *= 0.5
+        for j in range(nd):
+            c[j] = d[j]
+        m = nd
+        factor *= scale / (r + 1)
+
+
+@_jit
+def singular_series(
+    a: FloatArray, b: FloatArray, c: FloatArray, bound: float, x: FloatArray
+) -> bool:
+    """The Taylor coefficients ``x[n]`` of ``ṡ²(s₀ + u)`` on the analytic solution of
+    ``a s̈ + b ṡ² + c = bound`` through a zero of ``a`` (``s̈ = x′/2``; ``a``, ``b``, ``c``
+    the row's Taylor coefficients at ``s₀``, ``a[0]`` taken as 0): the coefficient of ``uⁿ``
+    gives ``x_n (n a₁/2 + b₀) = −[Σ_{i≥2} a_i (n−i+1) x_{n−i+1}/2 + Σ_{i≥1} b_i x_{n−i} + c_n]``,
+    ``x₀ = (bound − c₀)/b₀``.  False where ``x₀ ≤ 0`` or a factor ``n a₁/2 + b₀`` (nearly)
+    vanishes (a resonance: no analytic solution of this form), or a coefficient is not
+    finite."""
+    x[0] = (bound - c[0]) / b[0]
+    if not x[0] > 0.0:
+        return False
+    for n in range(1, x.size):
+        den = 0.5 * n * a[1] + b[0]
+        if not abs(den) > 1e-8 * (abs(0.5 * n * a[1]) + abs(b[0])):
+            return False
+        acc = c[n]
+        for i in range(2, n + 1):
+            acc += 0.5 * a[i] * (n - i + 1) * x[n - i + 1]
+        for i in range(1, n + 1):
+            acc += b[i] * x[n - i]
+        x[n] = -acc / den
+        if not math.isfinite(x[n]):
+            return False
+    return True
+
+
+@_jit
+def horner(x: FloatArray, u: float) -> tuple[float, float]:
+    """``(X(u), X′(u))`` of the power series ``x``."""
+    v = 0.0
+    dv = 0.0
+    for n in range(x.size - 1, -1, -1):
+        dv = dv * u + v
+        v = v * u + x[n]
+    return v, dv
+
+
+@_jit
+def arc_check(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    row: int,
+    bound: float,
+    side: int,
+    s0: float,
+    x: FloatArray,
+    dl: float,
+    dr: float,
+    tol: float,
+    g: FloatArray,
+) -> int:
+    """Whether the series arc ``ṡ² = X(s − s₀)`` on ``[s₀ − dl, s₀ + dr]`` is the extremal
+    curve there, at :data:`ARC_POINTS` Chebyshev–Lobatto points: ``X > 0``; ``row`` (at
+    ``bound``, its upper one for ``side`` +1) bounding s̈ from above after ``s₀`` and from
+    below before it; ``row`` at
+    ``bound`` to ``100·tol`` of its terms' size (the series solves the row's equation); every
+    other limit inside its bounds by 1e-6 of their size (none becomes active on the arc).
+    ``g`` gets ``1/ṡ`` at the points (for the arc's time).  Returns 0, or 1 where the row's
+    residual is too large (the series has not converged), 2 where ``X ≤ 0`` (or a value is
+    not finite), 3 where the row bounds s̈ from the other side, 4 where another limit is
+    too close to its bounds."""
+    npt = g.size
+    co = np.empty(coef.shape[2])
+    w = dl + dr
+    for i in range(npt):
+        y = -math.cos(math.pi * i / (npt - 1))
+        u = 0.5 * ((dr - dl) + w * y)
+        if i == 0:
+            u = -dl
+        elif i == npt - 1:
+            u = dr
+        xv, xp = horner(x, u)
+        if not xv > 0.0:
+            return 2
+        sd = math.sqrt(xv)
+        sdd = 0.5 * xp
+        g[i] = 1.0 / sd
+        every_column(edges, coef, ndeg, s0 + u, co)
+        for j in range(m):
+            aj = co[j] * sdd
+            bj = co[m + j] * xv
+            dj = co[3 * m + j] * sd
+            cj = co[2 * m + j]
+            val = aj + bj + dj + cj
+            if not math.isfinite(val):
+                return 2
+            if j == row:
+                # the row bounds s̈ from above after s₀, from below before it (its inertia
+                # changes sign there, as side·a₁ > 0): the arc is the forward curve at the
+                # largest s̈ after the point and the backward one at the smallest before it
+                if abs(u) > 1e-3 * w and not co[j] * side * u > 0.0:
+                    return 3
+                size = abs(aj) + abs(bj) + abs(dj) + abs(cj) + abs(bound)
+                if not abs(val - bound) <= 100.0 * tol * size + 64.0 * eps * size:
+                    return 1
+                continue
+            bnd = 0.0
+            if math.isfinite(hi[j]):
+                bnd = abs(hi[j])
+            if math.isfinite(lo[j]) and abs(lo[j]) > bnd:
+                bnd = abs(lo[j])
+            margin = 1e-6 * (bnd + abs(aj) + abs(bj) + abs(dj) + abs(cj))
+            if not (val <= hi[j] - margin and val >= lo[j] + margin):
+                return 4
+        for j in range(r):
+            ev = co[4 * m + j] * sd
+            bnd = 0.0
+            if math.isfinite(ehi[j]):
+                bnd = abs(ehi[j])
+            if math.isfinite(elo[j]) and abs(elo[j]) > bnd:
+                bnd = abs(elo[j])
+            margin = 1e-6 * (bnd + abs(ev))
+            if not (ev <= ehi[j] - margin and ev >= elo[j] + margin):
+                return 4
+    return 0
+
+
+@_jit
+def arc_time(g: FloatArray, w: float, out: FloatArray) -> float:
+    """The Chebyshev coefficients (``out``, ``g.size + 1`` of them) of the time
+    ``τ(y) = ∫₋₁ʸ g (w/2) dy′`` from ``g = 1/ṡ`` at the Chebyshev–Lobatto points of the
+    arc (``w`` its width in ``s``), and the relative size of ``g``'s last two coefficients
+    (how well its interpolant has converged)."""
+    n = g.size - 1
+    cg = np.zeros(n + 3)
+    for j in range(n + 1):
+        acc = 0.0
+        for i in range(n + 1):
+            term = g[i] * math.cos(math.pi * j * (n - i) / n)  # (points ascending: x_i = −cos)
+            if i % n == 0:  # (the two ends)
+                term *= 0.5
+            acc += term
+        cg[j] = 2.0 * acc / n
+    cg[0] *= 0.5
+    cg[n] *= 0.5
+    half = 0.5 * w
+    for j in range(1, n + 2):
+        if j == 1:
+            out[1] = half * (cg[0] - 0.5 * cg[2])
+        else:
+            out[j] = half * (cg[j - 1] - cg[j + 1]) / (2.0 * j)
+    c0 = 0.0
+    sign = -1.0
+    for j in range(1, n + 2):
+        c0 -= out[j] * sign
+        sign = -sign
+    out[0] = c0
+    return float((abs(cg[n]) + abs(cg[n - 1])) / (abs(cg[0]) + 1e-300))
+
+
+@_jit
+def cheb_value(c: FloatArray, y: float) -> float:
+    """``Σ c_j T_j(y)`` (Clenshaw)."""
+    b1 = 0.0
+    b2 = 0.0
+    y2 = 2.0 * y
+    for j in range(c.size - 1, 0, -1):
+        tmp = y2 * b1 - b2 + c[j]
+        b2 = b1
+        b1 = tmp
+    return float(y * b1 - b2 + c[0])
+
+
+@_jit
+def arc_nodes(
+    x: FloatArray, dl: float, dr: float, tau: FloatArray, t_end: float, node: FloatArray
+) -> None:
+    """The anchors ``(σ, ṡ)`` (``σ`` from ``s₀ − dl``) of the arc's step ``[0, t_end]`` at
+    the Chebyshev–Lobatto times: ``τ(u) = θ t_end`` solved for ``u`` by Newton's method
+    (``dτ/du = 1/ṡ``), from the straight-line guess."""
+    w = dl + dr
+    npt = cheb.size
+    t_total = cheb_value(tau, 1.0)
+    for p in range(npt):
+        target = cheb[p] * t_end
+        if p == 0:
+            u = -dl
+        else:
+            u = -dl + w * min(target / t_total, 1.0)
+            for _ in range(50):
+                y = (2.0 * u - (dr - dl)) / w
+                f = cheb_value(tau, y) - target
+                xv, _ = horner(x, u)
+                step = f * math.sqrt(max(xv, 0.0))
+                u_new = u - step
+                u_new = min(max(u_new, -dl), dr)
+                done = abs(u_new - u) <= 4.0 * eps * w
+                u = u_new
+                if done:
+                    break
+        xv, _ = horner(x, u)
+        node[0, p] = u + dl
+        node[1, p] = math.sqrt(max(xv, 0.0))
+    node[0, 0] = 0.0
+
+
+@_jit
+def series_arc(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    row: int,
+    bound: float,
+    side: int,
+    s0: float,
+    left: float,
+    right: float,
+    tol: float,
+    x: FloatArray,
+    tau: FloatArray,
+    node: FloatArray,
+    out: FloatArray,
+) -> int:
+    """The analytic arc through the singular point ``s₀`` of ``row`` (at ``bound``), at most
+    ``left`` before and ``right`` after it (within the stretch of ``s₀``): its series
+    (``x``, :func:`singular_series` of :func:`taylor_column`), its widths (the largest the
+    truncation allows, ``|x_n| dⁿ ≤ tol·x₀`` for the last two terms, quartered until
+    :func:`arc_check` and the time's interpolant accept them, at most three times), the
+    time's Chebyshev coefficients (``tau``) and the anchors of its one step.  ``out`` =
+    (dl, dr, duration, local time at ``s₀``).  Returns 0, or why there is none: 1 a viscous
+    term or no series, 2 no room, ``10 +`` the last :func:`arc_check` status (10: the time's
+    interpolant) where no width passed."""
+    k = stretch(edges, s0)
+    lo_k, hi_k = edges[k], edges[k + 1]
+    scale = 2.0 / (hi_k - lo_k)
+    x0 = (2.0 * s0 - (lo_k + hi_k)) / (hi_k - lo_k)
+    n = ndeg[k]
+    nt = x.size
+    ta = np.empty(nt)
+    tb = np.empty(nt)
+    tc = np.empty(nt)
+    td = np.empty(nt)
+    taylor_column(coef, n, k, x0, 3 * m + row, scale, td)
+    for j in range(n):
+        if coef[k, j, 3 * m + row] != 0.0:
+            return 1
+    taylor_column(coef, n, k, x0, row, scale, ta)
+    taylor_column(coef, n, k, x0, m + row, scale, tb)
+    taylor_column(coef, n, k, x0, 2 * m + row, scale, tc)
+    if not singular_series(ta, tb, tc, bound, x):
+        return 1
+    d = math.inf
+    for i in (nt - 2, nt - 1):
+        if x[i] != 0.0:
+            d = min(d, (tol * x[0] / abs(x[i])) ** (1.0 / i))
+    margin = 1e-9 * (hi_k - lo_k)
+    dl = min(d, left, s0 - lo_k - margin)
+    dr = min(d, right, hi_k - margin - s0)
+    g = np.empty(tau.size - 1)
+    for _ in range(4):
+        if not (dl > 0.0 and dr > 0.0):
+            return 2
+        status = arc_check(
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, row, bound, side, s0, x, dl, dr, tol, g
+        )
+        if status == 0 and arc_time(g, dl + dr, tau) <= tol:
+            out[0] = dl
+            out[1] = dr
+            out[2] = cheb_value(tau, 1.0)
+            out[3] = cheb_value(tau, (dl - dr) / (dl + dr))
+            arc_nodes(x, dl, dr, tau, out[2], node)
+            return 0
+        dl *= 0.25
+        dr *= 0.25
+    return 10 + status
+
+
 _NO_MEET = (
     np.zeros(0),
     np.zeros(0, dtype=np.int64),

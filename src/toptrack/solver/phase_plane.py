@@ -47,6 +47,7 @@ from .curves import (
     safe_evaluate,
 )
 from .rows import acceleration_bounds
+from .singular_arc import SeriesArc, series_arc
 from .switch_points import (
     SwitchPoint,
     boundary_profile,
@@ -307,10 +308,30 @@ def solve_phase_plane(
             breakpoints=limits_bps,
         )
 
+    arcs: dict[tuple[float, int], SeriesArc | None] = {}
+    singular_s: list[float] = []  # (every singular point found: arcs stay clear of them)
+
+    def arc_of(p: SwitchPoint) -> SeriesArc | None:
+        """The analytic arc through a singular point (:mod:`.singular_arc`), or ``None``."""
+        key = (p.s, p.side)
+        if key not in arcs:
+            arcs[key] = None
+            if p.kind == "singular" and p.side == 0:
+                halves = [s_start, s_end, *cusps, *(x for x in singular_s if x != p.s)]
+                left = min([0.5 * (p.s - y) for y in halves if y < p.s], default=math.inf)
+                right = min([0.5 * (y - p.s) for y in halves if y > p.s], default=math.inf)
+                left = min([left, *(p.s - y for y in limits_bps if y < p.s)])
+                right = min([right, *(y - p.s for y in limits_bps if y > p.s)])
+                arcs[key] = series_arc(limits, p, rtol, left, right)
+        return arcs[key]
+
     def start_states(p: SwitchPoint) -> tuple[list[float], list[float]]:
         """Where the backward and forward curves of a switch point start."""
         if p.kind not in ("singular", "cusp"):
             return [p.s, p.sd], [p.s, p.sd]
+        arc = arc_of(p)
+        if arc is not None:
+            return [arc.s_start, float(arc.node[1, 0])], [arc.s_end, float(arc.node[1, -1])]
         x, xp = p.sd * p.sd, 2 * p.sdd
         if p.kind == "singular" and p.side < 0:  # on a knot: singular on the left only
             return [p.s - delta, math.sqrt(max(x - xp * delta, 0.0))], [p.s, p.sd]
@@ -334,6 +355,7 @@ def solve_phase_plane(
     early: list[Curve] = []  # forward curves of singular points and cusps (kept)
     for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
         found = find_switch_points(limits, s_start, s_end, extra=extra, cusps=cusps, known=prof)
+        singular_s += [p.s for p in found if p.kind == "singular" and p.s not in singular_s]
         new = [
             p
             for p in found
@@ -382,7 +404,10 @@ def solve_phase_plane(
                 continue
             structural.append(p)
             (sa, va), (sb, vb) = start_states(p)
-            if p.kind == "singular" and va > 0 and vb > 0 and sb > sa:
+            arc = arc_of(p)
+            if arc is not None:
+                bridges.append(arc.curve(limits, "singular point"))
+            elif p.kind == "singular" and va > 0 and vb > 0 and sb > sa:
                 bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
             elif p.kind == "cusp" and p.side < 0 and va > 0:
                 bridges.append(bridge_curve(limits, sa, va, p.s, p.sd, "cusp (arriving)"))
@@ -937,10 +962,11 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
                 if arcs.index(right) + 1 < len(arcs)
                 else b
             )
+            at_point = right.curve.through  # (a series arc: the event is at the point)
             out.append(
                 (
-                    t,
-                    left.s_hi,
+                    t if at_point is None else at_point[0] + right.offset,
+                    left.s_hi if at_point is None else at_point[1],
                     "switch",
                     f"{modes[left.curve.mode]} → maximum progress acceleration through a "
                     f"zero-inertia point ({a.label(limits)} → {after.label(limits)})",

@@ -58,6 +58,8 @@ class SwitchPoint:
     """For a cusp (``kind == "cusp"``): ``-1`` the half arriving from smaller ``s``, ``+1``
     the half leaving towards larger ``s``.  For a singular point on a knot: the side whose
     singular arc the motion follows (the other side is regular).  ``0`` otherwise."""
+    row: int = -1
+    """For a singular point off a knot: the row whose inertia vanishes (else -1)."""
 
 
 @dataclass
@@ -765,7 +767,12 @@ def _singular_points(
             found.append(root)
             out.append(
                 SwitchPoint(
-                    root, v, "singular", f"a of {limits.names[k]} vanishes", sdd=float(xp / 2)
+                    root,
+                    v,
+                    "singular",
+                    f"a of {limits.names[k]} vanishes",
+                    sdd=float(xp / 2),
+                    row=int(k),
                 )
             )
     return out
