@@ -2445,7 +2445,8 @@ def arc_check(
     ``bound``, its upper one for ``side`` +1) bounding s̈ from above after ``s₀`` and from
     below before it; ``row`` at
     ``bound`` to ``100·tol`` of its terms' size (the series solves the row's equation); every
-    other limit inside its bounds by 1e-6 of their size (none becomes active on the arc).
+    other limit inside its bounds by 1e-6 of their size, and by its slack's second difference
+    there (none becomes active on the arc, between the points either).
     ``g`` gets ``1/ṡ`` at the points (for the arc's time).  Returns 0, or 1 where the row's
     residual is too large (the series has not converged), 2 where ``X ≤ 0`` (or a value is
     not finite), 3 where the row bounds s̈ from the other side, 4 where another limit is
@@ -2453,6 +2454,7 @@ def arc_check(
     npt = g.size
     co = np.empty(coef.shape[2])
     w = dl + dr
+    slack = np.full((m + r, npt), inf)  # (beyond the margin; the row itself: inf)
     for i in range(npt):
         y = -math.cos(math.pi * i / (npt - 1))
         u = 0.5 * ((dr - dl) + w * y)
@@ -2491,8 +2493,7 @@ def arc_check(
             if math.isfinite(lo[j]) and abs(lo[j]) > bnd:
                 bnd = abs(lo[j])
             margin = 1e-6 * (bnd + abs(aj) + abs(bj) + abs(dj) + abs(cj))
-            if not (val <= hi[j] - margin and val >= lo[j] + margin):
-                return 4
+            slack[j, i] = min(hi[j] - val, val - lo[j]) - margin
         for j in range(r):
             ev = co[4 * m + j] * sd
             bnd = 0.0
@@ -2501,8 +2502,18 @@ def arc_check(
             if math.isfinite(elo[j]) and abs(elo[j]) > bnd:
                 bnd = abs(elo[j])
             margin = 1e-6 * (bnd + abs(ev))
-            if not (ev <= ehi[j] - margin and ev >= elo[j] + margin):
+            slack[m + j, i] = min(ehi[j] - ev, ev - elo[j]) - margin
+    # every other limit clear of its bounds at the points, and between them: a slack that
+    # dips between two points dips by about an eighth of its second difference there (a
+    # parabola through equally spaced ones); the whole difference is required
+    for j in range(m + r):
+        for i in range(npt):
+            if not slack[j, i] > 0.0:
                 return 4
+            if 0 < i < npt - 1:
+                d2 = slack[j, i - 1] - 2.0 * slack[j, i] + slack[j, i + 1]
+                if math.isfinite(d2) and not slack[j, i] > abs(d2):
+                    return 4
     return 0
 
 
@@ -2824,7 +2835,8 @@ class KernelPiece:
         self.direction = direction
         self.s_limit = s_limit
         self.rtol = float(rtol)
-        self.atol = np.broadcast_to(np.asarray(atol, dtype=float), (2,)).astype(float)
+        tol = np.asarray(atol, dtype=float)
+        self.atol = np.array([tol, tol]) if tol.ndim == 0 else tol.astype(float).reshape(2)
         self.n_evals = 0
 
     def _count(self, n: int) -> None:

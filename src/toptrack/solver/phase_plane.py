@@ -480,12 +480,18 @@ def solve_phase_plane(
 
 def _above(p: SwitchPoint, curves: list[Curve]) -> bool:
     """Whether the switch point ``p`` lies above (by more than 1e-6 relative) one of
-    ``curves`` that reaches its ``s``: then it is not on the optimum."""
-    with_steps = [c for c in curves if c.steps()]
-    if not with_steps:
-        return False
-    upper = float(CurveSet(with_steps).velocity_at(p.s)[0])
-    return bool(p.sd > upper * (1 + 1e-6))
+    ``curves`` that reaches its ``s``: then it is not on the optimum.  (Each curve whose span
+    holds ``s`` is located there alone: packing them all for the envelope's one call costs
+    more, for the one or two that reach a point.)"""
+    for c in curves:
+        if not any(piece.steps for piece in c.pieces):
+            continue
+        lo, hi = c.s_range()
+        if lo - 64 * _EPS * abs(lo) <= p.s <= hi + 64 * _EPS * abs(hi):
+            upper = float(c.velocity_at(p.s)[0])
+            if p.sd > upper * (1 + 1e-6):
+                return True
+    return False
 
 
 _REST_NOISE = 1e-9

@@ -15,12 +15,13 @@ steps were spent within 1e-2 of the path of a singular point.  toptrack follows 
 instead, as far as
 
 * its truncation allows (the last two of :data:`~toptrack.solver.kernel.ARC_TERMS` terms,
-  ``|x_n| dⁿ ≤ tol·x₀`` with ``tol`` = 1e-2 of the integrator's ``rtol``),
+  ``|x_n| dⁿ ≤ tol·x₀`` with ``tol`` = 1e-3 of the integrator's ``rtol``),
 * it stays on the point's stretch of the interpolants, away from the path's ends, cusps and
-  other singular points, within 2 % of the path,
+  other singular points, within 5 % of the path,
 * and, at 33 Chebyshev–Lobatto points across it, ``X > 0``, the row solves its equation to
   100·tol, bounds ``s̈`` from the side that makes the arc extremal, and every other limit
-  is clear of its bounds by 1e-6 of their size (none becomes active on the arc)
+  is clear of its bounds by 1e-6 of their size and by its slack's second difference there
+  (none becomes active on the arc, between the points either)
 
 — the width quartered until all of this holds, at most three times — and starts the
 integration at its ends.  The arc is one step (:class:`SeriesStep`) whose continuous
@@ -49,9 +50,9 @@ __all__ = ["SeriesArc", "SeriesStep", "series_arc"]
 
 FloatArray = NDArray[np.float64]
 
-MAX_WIDTH = 0.02
+MAX_WIDTH = 0.05
 """The largest half-width of an arc, as a fraction of the path."""
-TOLERANCE = 1e-2
+TOLERANCE = 1e-3
 """The arc's truncation tolerance, as a fraction of the integrator's ``rtol``."""
 
 
