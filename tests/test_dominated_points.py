@@ -49,7 +49,7 @@ def test_singular_points_above_a_curve_are_skipped_and_the_motion_is_unchanged(
 ) -> None:
     problem = _problem(robot, seed)
     pruned = toptrack.solve(problem, verify=False)
-    monkeypatch.setattr(phase_plane, "_above", lambda p, curves: False)
+    monkeypatch.setattr(phase_plane, "_above", lambda *args: False)
     full = toptrack.solve(problem, verify=False)
     assert pruned.status == full.status == "optimal", (pruned.message, full.message)
     assert pruned.duration == pytest.approx(full.duration, rel=1e-13, abs=0.0)

@@ -26,6 +26,7 @@ from numpy.polynomial import chebyshev as C
 from scipy.integrate import quad, solve_ivp
 
 import toptrack
+from toptrack.integrate.rk import DENSE_NODES
 from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
 from toptrack.limits.base import ProjectedLimits
 from toptrack.path.explicit import SplinePath
@@ -103,7 +104,7 @@ def test_the_arcs_are_the_integrated_extremal_curves(
     problem, sol = ur5
     assert sol.status == "optimal", sol.message
     arcs = [c for c in sol.result.curves if c.through is not None]
-    assert len(arcs) >= 2  # (UR5 seed 0 has four singular points on the optimum)
+    assert len(arcs) >= 2  # (UR5 seed 0: three arcs; its other singular points are bridged)
     points = {p.s: p for p in sol.result.switch_points if p.kind == "singular"}
     direct = ProjectedLimits(problem.system, problem.path, problem.limits)
     length = problem.path.s_end - problem.path.s_start
@@ -143,8 +144,18 @@ def test_the_arcs_are_the_integrated_extremal_curves(
             epsrel=1e-13,
         )[0]
         assert step.t1 == pytest.approx(t_ref, rel=1e-12)
+        # each anchor (σ_p, ṡ_p) is where the motion is at its time θ_p·t1 (the Chebyshev–
+        # Lobatto times of the step): quad from the arc's start to σ_p, and ṡ_p the series'
         nodes = step._node_values()
-        for sigma, sd in nodes.T:
+        for theta, (sigma, sd) in zip(DENSE_NODES, nodes.T, strict=True):
+            t_at = quad(
+                lambda s, arc=arc: 1 / arc.velocity(s),
+                arc.s_start,
+                curve.origin + sigma,
+                epsabs=0,
+                epsrel=1e-13,
+            )[0]
+            assert t_at == pytest.approx(theta * step.t1, rel=1e-11, abs=1e-14 * step.t1)
             assert sd == pytest.approx(arc.velocity(curve.origin + sigma), rel=1e-13)
         # s̈ = X′/2 against central differences of ṡ²
         sig = 0.5 * (arc.dl + arc.dr) * np.array([0.3, 1.0, 1.7])
@@ -179,3 +190,12 @@ def test_a_solve_with_arcs_is_the_solve_with_short_bridges(
     for t, s, _, _ in through:
         assert min(abs(s - x) for x in points) <= 1e-12, (s, points)
         assert float(law.evaluate(np.array([t]))[0][0]) == pytest.approx(s, abs=1e-10)
+    # and the events are those of the bridged solve: the same switches, in the same order,
+    # naming the same limits — where the envelope enters or leaves an arc by crossing
+    # another curve too (at s within the bridge's 1e-6 of the path, t likewise)
+    length = problem.path.s_end - problem.path.s_start
+    a, b = with_arcs.result.events, bridged.result.events
+    assert [(e[2], e[3]) for e in a] == [(e[2], e[3]) for e in b]
+    for ea, eb in zip(a, b, strict=True):
+        assert ea[1] == pytest.approx(eb[1], abs=2e-6 * length), (ea, eb)
+        assert ea[0] == pytest.approx(eb[0], abs=1e-5 * with_arcs.duration), (ea, eb)

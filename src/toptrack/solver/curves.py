@@ -226,9 +226,10 @@ class Curve:
     end_row: Active | None = None
     n_steps: int = 0
     label: str = ""
-    through: tuple[float, float] | None = None
+    through: tuple[float, float, Active] | None = None
     """For a bridge through a singular point that is wider than a few ulps (a series arc,
-    :mod:`.singular_arc`): its local time and ``s`` at the point."""
+    :mod:`.singular_arc`): its local time and ``s`` at the point, and the row it holds at
+    its bound (the minimum of ``s̈`` before the point, the maximum after it)."""
     _index: tuple[list[Step], FloatArray] | None = field(default=None, repr=False)
     _pack: tuple[FloatArray, FloatArray, FloatArray] | bool | None = field(default=None, repr=False)
     _fast: Any = field(default=None, repr=False)

@@ -2445,8 +2445,9 @@ def arc_check(
     ``bound``, its upper one for ``side`` +1) bounding s̈ from above after ``s₀`` and from
     below before it; ``row`` at
     ``bound`` to ``100·tol`` of its terms' size (the series solves the row's equation); every
-    other limit inside its bounds by 1e-6 of their size, and by its slack's second difference
-    there (none becomes active on the arc, between the points either).
+    other limit inside its bounds by 1e-6 of their size at the points and, by a bound on its
+    slack's curvature from the slack's Chebyshev interpolant, between them too (none becomes
+    active on the arc).
     ``g`` gets ``1/ṡ`` at the points (for the arc's time).  Returns 0, or 1 where the row's
     residual is too large (the series has not converged), 2 where ``X ≤ 0`` (or a value is
     not finite), 3 where the row bounds s̈ from the other side, 4 where another limit is
@@ -2454,7 +2455,9 @@ def arc_check(
     npt = g.size
     co = np.empty(coef.shape[2])
     w = dl + dr
-    slack = np.full((m + r, npt), inf)  # (beyond the margin; the row itself: inf)
+    # each bound's slack apart (beyond the margin; the row itself and no bound: inf): both
+    # are smooth where their minimum is not
+    slack = np.full((2 * (m + r), npt), inf)
     for i in range(npt):
         y = -math.cos(math.pi * i / (npt - 1))
         u = 0.5 * ((dr - dl) + w * y)
@@ -2493,7 +2496,8 @@ def arc_check(
             if math.isfinite(lo[j]) and abs(lo[j]) > bnd:
                 bnd = abs(lo[j])
             margin = 1e-6 * (bnd + abs(aj) + abs(bj) + abs(dj) + abs(cj))
-            slack[j, i] = min(hi[j] - val, val - lo[j]) - margin
+            slack[2 * j, i] = hi[j] - val - margin
+            slack[2 * j + 1, i] = val - lo[j] - margin
         for j in range(r):
             ev = co[4 * m + j] * sd
             bnd = 0.0
@@ -2502,18 +2506,42 @@ def arc_check(
             if math.isfinite(elo[j]) and abs(elo[j]) > bnd:
                 bnd = abs(elo[j])
             margin = 1e-6 * (bnd + abs(ev))
-            slack[m + j, i] = min(ehi[j] - ev, ev - elo[j]) - margin
-    # every other limit clear of its bounds at the points, and between them: a slack that
-    # dips between two points dips by about an eighth of its second difference there (a
-    # parabola through equally spaced ones); the whole difference is required
-    for j in range(m + r):
+            slack[2 * (m + j), i] = ehi[j] - ev - margin
+            slack[2 * (m + j) + 1, i] = ev - elo[j] - margin
+    # every other limit clear of its bounds at the points, and between them: on each gap
+    # [y_i, y_i+1] of the points a function with |f″| ≤ M is at least min(f_i, f_i+1) − M h²/8
+    # (its distance to the chord); M is bounded from the slack's Chebyshev interpolant
+    # through the points, Σ |c_k| T_k″(1) with T_k″(1) = k²(k² − 1)/3, and its two last
+    # coefficients stand for the interpolant's own error (the slacks are smooth on the arc:
+    # the rows' interpolants on one stretch, and the series)
+    nn = npt - 1
+    ck = np.empty(npt)
+    basis = np.empty((npt, npt))  # (T_k at the points, with the weights of the sum)
+    for k in range(npt):
+        for i in range(npt):
+            wi = 0.5 if i in (0, nn) else 1.0
+            wk = 0.5 if k in (0, nn) else 1.0
+            basis[k, i] = wi * wk * 2.0 / nn * math.cos(k * math.pi * (nn - i) / nn)
+    for j in range(2 * (m + r)):
+        if slack[j, 0] == inf:
+            continue
         for i in range(npt):
             if not slack[j, i] > 0.0:
                 return 4
-            if 0 < i < npt - 1:
-                d2 = slack[j, i - 1] - 2.0 * slack[j, i] + slack[j, i + 1]
-                if math.isfinite(d2) and not slack[j, i] > abs(d2):
-                    return 4
+        for k in range(npt):
+            acc = 0.0
+            for i in range(npt):
+                acc += basis[k, i] * slack[j, i]
+            ck[k] = acc
+        curv = 0.0
+        for k in range(2, npt):
+            curv += abs(ck[k]) * k * k * (k * k - 1.0) / 3.0
+        tail = abs(ck[nn]) + abs(ck[nn - 1])
+        for i in range(nn):
+            h = math.cos(math.pi * i / nn) - math.cos(math.pi * (i + 1) / nn)
+            low = min(slack[j, i], slack[j, i + 1])
+            if not low > curv * h * h / 8.0 + tail:
+                return 4
     return 0
 
 
@@ -2637,8 +2665,6 @@ def series_arc(
     ta = np.empty(nt)
     tb = np.empty(nt)
     tc = np.empty(nt)
-    td = np.empty(nt)
-    taylor_column(coef, n, k, x0, 3 * m + row, scale, td)
     for j in range(n):
         if coef[k, j, 3 * m + row] != 0.0:
             return 1

@@ -268,6 +268,10 @@ def solve_phase_plane(
         )
 
     delta = 1e-6 * length  # half-width of the bridge through a singular point
+    # a point above an extremal curve by more than the curves' error is not on the optimum
+    # (comparison principle; ``_above``): their error is ~rtol, allowed 100×, at least 1e-6
+    margin = max(1e-6, 1e2 * rtol)
+    reach = 64 * _EPS * length
     # the sides of cusps where q″ vanishes too (PCHIP beside a clipped slope): there the
     # motion comes to rest a small gap before (after) the cusp — see _REST_NOISE
     rests = _rest_sides(limits, cusps, s_start, s_end)
@@ -308,12 +312,15 @@ def solve_phase_plane(
             breakpoints=limits_bps,
         )
 
-    arcs: dict[tuple[float, int], SeriesArc | None] = {}
-    singular_s: list[float] = []  # (every singular point found: arcs stay clear of them)
+    arcs: dict[tuple[float, int, int], SeriesArc | None] = {}
+    # (every singular point found so far: an arc stays half-way clear of those known when it
+    # is made; one found in a later attempt inside it is harmless — every row but the arc's
+    # is strictly inside its bounds along it, arc_check)
+    singular_s: list[float] = []
 
     def arc_of(p: SwitchPoint) -> SeriesArc | None:
         """The analytic arc through a singular point (:mod:`.singular_arc`), or ``None``."""
-        key = (p.s, p.side)
+        key = (p.s, p.side, p.row)
         if key not in arcs:
             arcs[key] = None
             if p.kind == "singular" and p.side == 0:
@@ -392,7 +399,7 @@ def solve_phase_plane(
         structural.sort(key=lambda p: (p.kind != "cusp", p.sd))
         first_pass = []
         for p in structural:
-            if p.kind == "singular" and _above(p, backward):
+            if p.kind == "singular" and _above(p, backward, margin, reach):
                 continue
             first_pass.append(p)
             if p.side <= 0 or p.kind == "singular":
@@ -400,7 +407,7 @@ def solve_phase_plane(
         so_far = CurveSet(backward)  # (one packing of the backward curves for all of these)
         structural = []
         for p in first_pass:
-            if p.kind == "singular" and _above(p, backward + early):
+            if p.kind == "singular" and _above(p, backward + early, margin, reach):
                 continue
             structural.append(p)
             (sa, va), (sb, vb) = start_states(p)
@@ -429,7 +436,7 @@ def solve_phase_plane(
             if bound is None:
                 bound = CurveSet([c for c in backward + early if c.steps()])
             upper = float(bound.velocity_at(p.s)[0])
-            if p.sd > upper * (1 + 1e-6):
+            if p.sd > upper * (1 + margin):
                 continue
             kept.append(p)
             backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point"))
@@ -478,18 +485,19 @@ def solve_phase_plane(
     return result
 
 
-def _above(p: SwitchPoint, curves: list[Curve]) -> bool:
-    """Whether the switch point ``p`` lies above (by more than 1e-6 relative) one of
-    ``curves`` that reaches its ``s``: then it is not on the optimum.  (Each curve whose span
-    holds ``s`` is located there alone: packing them all for the envelope's one call costs
-    more, for the one or two that reach a point.)"""
+def _above(p: SwitchPoint, curves: list[Curve], margin: float = 1e-6, reach: float = 0.0) -> bool:
+    """Whether the switch point ``p`` lies above (by more than ``margin`` relative: the
+    curves' own error) one of ``curves`` that reaches its ``s`` (within ``reach``, of ``s``'s
+    units): then it is not on the optimum.  (Each curve whose span holds ``s`` is located
+    there alone: packing them all for the envelope's one call costs more, for the one or
+    two that reach a point.)"""
     for c in curves:
         if not any(piece.steps for piece in c.pieces):
             continue
         lo, hi = c.s_range()
-        if lo - 64 * _EPS * abs(lo) <= p.s <= hi + 64 * _EPS * abs(hi):
+        if lo - reach <= p.s <= hi + reach:
             upper = float(c.velocity_at(p.s)[0])
-            if p.sd > upper * (1 + 1e-6):
+            if p.sd > upper * (1 + margin):
                 return True
     return False
 
@@ -923,6 +931,41 @@ def _binding_label(limits: ProjectedLimits, curve: Curve, s: float) -> str:
     return active.label(limits)
 
 
+@dataclass(frozen=True)
+class _Stretch:
+    """A stretch of the envelope as its events see it: an arc, or one half of a series arc
+    through a singular point (:mod:`.singular_arc`), which holds its row at the bound from
+    the minimum of ``s̈`` before the point, from the maximum after it."""
+
+    curve: Curve
+    mode: int
+    first: Active
+    last: Active
+    s_hi: float
+    t_lo: float
+    t_hi: float
+    offset: float
+
+
+def _stretches(arcs: list[Arc]) -> list[_Stretch]:
+    out: list[_Stretch] = []
+    for arc in arcs:
+        c = arc.curve
+        if c.through is None:
+            first, last = _active_at(c, arc.t_lo), _active_at(c, arc.t_hi)
+            out.append(_Stretch(c, c.mode, first, last, arc.s_hi, arc.t_lo, arc.t_hi, arc.offset))
+            continue
+        t_point, s_point, row = c.through
+        if arc.s_lo < s_point:
+            t_hi = min(arc.t_hi, t_point)
+            s_hi = min(arc.s_hi, s_point)
+            out.append(_Stretch(c, MIN, row, row, s_hi, arc.t_lo, t_hi, arc.offset))
+        if arc.s_hi > s_point:
+            t_lo = max(arc.t_lo, t_point)
+            out.append(_Stretch(c, MAX, row, row, arc.s_hi, t_lo, arc.t_hi, arc.offset))
+    return out
+
+
 def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float, str, str]]:
     out: list[tuple[float, float, str, str]] = []
     for arc in arcs:
@@ -940,22 +983,31 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
                     )
                 )
     modes = {MAX: "maximum", MIN: "minimum"}
-    for left, right in itertools.pairwise(arcs):
-        a = _active_at(left.curve, left.t_hi)
-        b = _active_at(right.curve, right.t_lo)
+    parts = _stretches(arcs)
+    for k, (left, right) in enumerate(itertools.pairwise(parts)):
+        a, b = left.last, right.first
         t = left.t_hi + left.offset
+        zero_inertia = "progress acceleration through a zero-inertia point"
+        if left.curve is right.curve:  # the two halves of a series arc: at its point
+            out.append(
+                (
+                    t,
+                    left.s_hi,
+                    "switch",
+                    f"minimum → maximum {zero_inertia} ({a.label(limits)} → {b.label(limits)})",
+                )
+            )
+            continue
         if b.order == 0 and right.curve.label.startswith("cusp"):
             if a.order == 0:  # from the arriving half to the leaving half: one event
                 continue
-            k = arcs.index(right)
-            nxt = [x for x in arcs[k + 1 :] if _active_at(x.curve, x.t_lo).order != 0]
-            after = _active_at(nxt[0].curve, nxt[0].t_lo) if nxt else b
+            nxt = [x for x in parts[k + 2 :] if x.first.order != 0]
+            after = nxt[0].first if nxt else b
+            arriving = right.curve.label.endswith("(arriving)")
             out.append(
                 (
-                    t + (right.t_hi - right.t_lo)
-                    if right.curve.label.endswith("(arriving)")
-                    else t,
-                    float(right.s_hi) if right.curve.label.endswith("(arriving)") else left.s_hi,
+                    t + (right.t_hi - right.t_lo) if arriving else t,
+                    right.s_hi if arriving else left.s_hi,
                     "cusp",
                     "the path reverses in joint space (q′ = 0): the joints come to rest and "
                     f"the path velocity may jump ({a.label(limits)} → {after.label(limits)})",
@@ -963,19 +1015,14 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
             )
             continue
         if b.order == 0:  # entering the bridge through a singular point: one event for both
-            after = (
-                _active_at(arcs[arcs.index(right) + 1].curve, 0.0)
-                if arcs.index(right) + 1 < len(arcs)
-                else b
-            )
-            at_point = right.curve.through  # (a series arc: the event is at the point)
+            after = parts[k + 2].first if k + 2 < len(parts) else b
             out.append(
                 (
-                    t if at_point is None else at_point[0] + right.offset,
-                    left.s_hi if at_point is None else at_point[1],
+                    t,
+                    left.s_hi,
                     "switch",
-                    f"{modes[left.curve.mode]} → maximum progress acceleration through a "
-                    f"zero-inertia point ({a.label(limits)} → {after.label(limits)})",
+                    f"{modes[left.mode]} → maximum {zero_inertia} "
+                    f"({a.label(limits)} → {after.label(limits)})",
                 )
             )
             continue
@@ -983,12 +1030,12 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
             continue
         if a == b:
             continue  # another curve, the same saturated limit: nothing changes
-        if a.order == 1 or b.order == 1 or left.curve.mode == right.curve.mode:
+        if a.order == 1 or b.order == 1 or left.mode == right.mode:
             kind, detail = "saturation", f"{a.label(limits)} → {b.label(limits)}"
         else:
             kind = "switch"
             detail = (
-                f"{modes[left.curve.mode]} → {modes[right.curve.mode]} progress "
+                f"{modes[left.mode]} → {modes[right.mode]} progress "
                 f"acceleration ({a.label(limits)} → {b.label(limits)})"
             )
         out.append((t, left.s_hi, kind, detail))

@@ -9,19 +9,20 @@ Taylor coefficients are those of its Chebyshev interpolant, differentiated term 
 
 The extremal curves leaving the point — backward at the smallest, forward at the largest
 ``s̈`` — *are* this solution for as long as the row stays the binding one, and they are stiff
-next to it (``∂s̈/∂ṡ ≈ −2/τ`` at a time ``τ`` from the point), so that explicit Runge–Kutta
-steps grow only geometrically away from it: before this module, ~40–50 % of a robot solve's
-steps were spent within 1e-2 of the path of a singular point.  toptrack follows the series
-instead, as far as
+next to it (``∂s̈/∂ṡ = −2bṡ/a ≈ −2(b₀/a₁)/τ`` at a time ``τ`` from the point), so that
+explicit Runge–Kutta steps grow only geometrically away from it: before this module,
+~40–50 % of a robot solve's steps were spent within 1e-2 of the path of a singular point.
+toptrack follows the series instead, as far as
 
 * its truncation allows (the last two of :data:`~toptrack.solver.kernel.ARC_TERMS` terms,
   ``|x_n| dⁿ ≤ tol·x₀`` with ``tol`` = 1e-3 of the integrator's ``rtol``),
 * it stays on the point's stretch of the interpolants, away from the path's ends, cusps and
-  other singular points, within 5 % of the path,
+  other singular points (at most half-way to them), at most 5 % of the path on either side,
 * and, at 33 Chebyshev–Lobatto points across it, ``X > 0``, the row solves its equation to
   100·tol, bounds ``s̈`` from the side that makes the arc extremal, and every other limit
-  is clear of its bounds by 1e-6 of their size and by its slack's second difference there
-  (none becomes active on the arc, between the points either)
+  is clear of its bounds by 1e-6 of their size — and between the points too, by a bound on
+  the slack's curvature from its Chebyshev interpolant through them (none becomes active
+  on the arc)
 
 — the width quartered until all of this holds, at most three times — and starts the
 integration at its ends.  The arc is one step (:class:`SeriesStep`) whose continuous
@@ -59,7 +60,8 @@ TOLERANCE = 1e-3
 class SeriesArc:
     """The arc ``ṡ² = X(s − s₀)`` (power series ``x``) on ``[s₀ − dl, s₀ + dr]``: its time's
     Chebyshev coefficients ``tau`` (in ``y = (2u − (dr − dl))/(dl + dr)``), its duration
-    and the local time at ``s₀`` (``t_point``), and the anchors of its step."""
+    and the local time at ``s₀`` (``t_point``), the anchors of its step, and the row at its
+    bound along it (``row``)."""
 
     def __init__(
         self,
@@ -71,9 +73,11 @@ class SeriesArc:
         duration: float,
         t_point: float,
         node: FloatArray,
+        row: Active,
     ):
         self.s0, self.x, self.dl, self.dr = s0, x, dl, dr
         self.tau, self.duration, self.t_point, self.node = tau, duration, t_point, node
+        self.row = row
 
     @property
     def s_start(self) -> float:
@@ -104,7 +108,7 @@ class SeriesArc:
             self.duration,
             end,
             label=label,
-            through=(self.t_point, self.s0),
+            through=(self.t_point, self.s0, self.row),
         )
 
 
@@ -216,4 +220,4 @@ def series_arc(
     if not abs(x[0] - point.sd * point.sd) <= 1e-6 * x[0]:
         return None
     dl, dr, duration, t_point = (float(v) for v in out)
-    return SeriesArc(s0, x, dl, dr, tau, duration, t_point, node)
+    return SeriesArc(s0, x, dl, dr, tau, duration, t_point, node, Active(k, side))
