@@ -2337,6 +2337,21 @@ ARC_POINTS = 33
 """Chebyshev–Lobatto points across the arc: its check of every row and its time integral."""
 
 
+def _lobatto_transform(npt: int) -> FloatArray:
+    """The matrix from values at the ``npt`` Chebyshev–Lobatto points ``−cos(πi/(npt − 1))``
+    to the coefficients of their Chebyshev interpolant (a discrete cosine transform)."""
+    nn = npt - 1
+    k, i = np.meshgrid(np.arange(npt), np.arange(npt), indexing="ij")
+    w = np.where((i == 0) | (i == nn), 0.5, 1.0) * np.where((k == 0) | (k == nn), 0.5, 1.0)
+    out: FloatArray = w * (2.0 / nn) * np.cos(k * np.pi * (nn - i) / nn)
+    return out
+
+
+_ARC_TRANSFORM = _lobatto_transform(ARC_POINTS)
+_ARC_GAPS = np.diff(-np.cos(np.pi * np.arange(ARC_POINTS) / (ARC_POINTS - 1)))
+"""The gaps between the Chebyshev–Lobatto points of ``[−1, 1]``."""
+
+
 @_jit
 def taylor_column(
     coef: FloatArray, n: int, k: int, x0: float, col: int, scale: float, out: FloatArray
@@ -2516,12 +2531,8 @@ def arc_check(
     # the rows' interpolants on one stretch, and the series)
     nn = npt - 1
     ck = np.empty(npt)
-    basis = np.empty((npt, npt))  # (T_k at the points, with the weights of the sum)
-    for k in range(npt):
-        for i in range(npt):
-            wi = 0.5 if i in (0, nn) else 1.0
-            wk = 0.5 if k in (0, nn) else 1.0
-            basis[k, i] = wi * wk * 2.0 / nn * math.cos(k * math.pi * (nn - i) / nn)
+    basis = _ARC_TRANSFORM  # (npt is ARC_POINTS: g is the arc's, series_arc)
+    gaps = _ARC_GAPS
     for j in range(2 * (m + r)):
         if slack[j, 0] == inf:
             continue
@@ -2538,7 +2549,7 @@ def arc_check(
             curv += abs(ck[k]) * k * k * (k * k - 1.0) / 3.0
         tail = abs(ck[nn]) + abs(ck[nn - 1])
         for i in range(nn):
-            h = math.cos(math.pi * i / nn) - math.cos(math.pi * (i + 1) / nn)
+            h = gaps[i]
             low = min(slack[j, i], slack[j, i + 1])
             if not low > curv * h * h / 8.0 + tail:
                 return 4
