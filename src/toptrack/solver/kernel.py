@@ -299,9 +299,18 @@ def all_columns(
     x2 = 2.0 * x
     c1 = np.zeros(ncol)
     c2 = np.zeros(ncol)
-    for j in range(ndeg[k] - 1, 0, -1):
+    # two terms a pass, the two partial sums trading places (b_j into c2, then b_j−1 into
+    # c1): the same arithmetic as one term a pass with its copy, half the memory traffic
+    j = ndeg[k] - 1
+    while j >= 2:
         for i in range(ncol):
-            tmp = x2 * c1[i] - c2[i] + coef[k, j, i]
+            c2[i] = x2 * c1[i] - c2[i] + coef[k, j, i]
+        for i in range(ncol):
+            c1[i] = x2 * c2[i] - c1[i] + coef[k, j - 1, i]
+        j -= 2
+    if j == 1:
+        for i in range(ncol):
+            tmp = x2 * c1[i] - c2[i] + coef[k, 1, i]
             c2[i] = c1[i]
             c1[i] = tmp
     for i in range(ncol):
