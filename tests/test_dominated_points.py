@@ -7,7 +7,8 @@ the solver skips its curves and its bridge (lowest points first).
 
 Expected values: the same problem solved with every singular point's curves integrated
 (the solver before the pruning, obtained by making the domination test always say "no") —
-a second run of the algorithm whose envelope contains every curve of the first.  The
+a second run of the algorithm whose candidates include every point of the first (its
+forward curves may stop earlier, at the extra backward curves they meet).  The
 minimum time and the sampled motion must agree to round-off, and every point the pruned run
 skipped must lie above the optimal profile of the full run (its lower envelope of all
 curves), which checks the principle on the result rather than trusting it.
