@@ -1122,3 +1122,78 @@ def test_a_curve_crosses_a_breakpoint_without_shrinking_its_steps(robot: str) ->
             ]
             assert len(near) <= 2, [float(st.h) for st in piece.steps]
     assert crossings >= 3
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_a_kink_located_in_one_compiled_call_is_the_python_check_s(
+    robot: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``kernel.kink_locate`` (the bisection on the two pairs' rows and its check a few ulps
+    either side, in one call) against the check as it is made in Python, on the direct
+    path's ``boundary_profile`` (forced by the status "NaN beside it", 2): every switch point
+    of the search bitwise the same.  And on rows that do not set the MVC on either side the
+    check fails (status 1: the caller bisects on every row)."""
+    from toptrack.solver import switch_points as sp
+
+    compiled = kernel.kink_locate
+    statuses: list[int] = []
+
+    def counted(*args: Any) -> int:
+        status = int(compiled(*args))
+        statuses.append(status)
+        return status
+
+    def python_check(*args: Any) -> int:
+        compiled(*args)  # (its bisection: out[0])
+        return 2
+
+    for seed in (0, 1, 2):
+        system, path, rows_ = _robot_spline(robot, seed)
+        cheb = ChebyshevLimits(ProjectedLimits(system, path, rows_))
+        with monkeypatch.context() as mp:
+            mp.setattr(kernel, "kink_locate", counted)
+            one_call = sp.find_switch_points(cheb, path.s_start, path.s_end)
+            mp.setattr(kernel, "kink_locate", python_check)
+            in_python = sp.find_switch_points(cheb, path.s_start, path.s_end)
+        assert [(p.s, p.sd, p.kind, p.sdd, p.side) for p in one_call] == [
+            (p.s, p.sd, p.kind, p.sdd, p.side) for p in in_python
+        ]
+    assert statuses and set(statuses) == {0}
+    # its status against the check made in Python from its bisection (``_rows_pair_key``
+    # and ``boundary_profile`` a few ulps either side), on every kink of the profile with
+    # its own rows and with other rows beside them (where the check must fail, both ways)
+    from itertools import combinations
+
+    from toptrack.solver.curves import compiled_kernel
+
+    system, path, rows_ = _robot_spline(robot, 0)
+    cheb = ChebyshevLimits(ProjectedLimits(system, path, rows_))
+    k = compiled_kernel(cheb)
+    assert k is not None
+    grid = np.linspace(path.s_start, path.s_end, 1001)
+    prof = sp.boundary_profile(cheb, grid)
+    args = (k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi)
+    length = float(path.s_end - path.s_start)
+    eps = float(np.finfo(float).eps)
+    seen = {0: 0, 1: 0, "pairs differ, full fails": 0}
+    kinks = [j for j in range(grid.size - 1) if not np.array_equal(prof.pair[j], prof.pair[j + 1])]
+    for j in kinks:
+        own = np.unique(np.concatenate([prof.pair[j], prof.pair[j + 1]]))
+        if own.min() < 0:
+            continue
+        for extra in [(), *combinations(range(k.m), 1)]:
+            rows = np.unique(np.concatenate([own[:2], np.array(extra, dtype=np.int64)]))
+            a, b, out = float(grid[j]), float(grid[j + 1]), np.empty(1)
+            status = compiled(*args, rows, a, b, length, out)
+            x = float(out[0])
+            delta = 64 * eps * max(abs(x), length)
+            ends = np.array([max(x - delta, a), min(x + delta, b)])
+            few = sp._rows_pair_key(k, rows, k.m)(ends)
+            pair = sp.boundary_profile(cheb, ends).pair
+            full = pair[:, 0] * (k.m + 1) + pair[:, 1]
+            expected = 1 if few[0] == few[1] else (0 if np.array_equal(full, few) else 1)
+            assert status == expected, (j, rows, status)
+            seen[status] += 1
+            if few[0] != few[1] and expected == 1:
+                seen["pairs differ, full fails"] += 1
+    assert seen[0] and seen[1] and seen["pairs differ, full fails"], seen

@@ -2167,6 +2167,55 @@ def bisect_key(
 
 
 @_jit
+def kink_locate(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    rows: IntArray,
+    a: float,
+    b: float,
+    length: float,
+    out: FloatArray,
+) -> int:
+    """A kink of the MVC between ``a`` and ``b``, as ``switch_points.find_switch_points``
+    locates it, in one call: bisected on the MVC of the rows ``rows`` (those of the pairs on
+    either side) alone (:func:`bisect_key`, mode 0) into ``out[0]``, then checked a few ulps
+    either side — the pair of those rows changes there, and every row's MVC has the same
+    pair (:func:`profile_points` at both points, as ``boundary_profile``).  Returns 0 where
+    the check holds, 1 where it fails (then bisect on every row), 2 where the MVC is NaN at
+    a point of the check (``boundary_profile`` then takes the direct path: the caller does)."""
+    x = bisect_key(edges, coef, ndeg, m, r, lo, hi, elo, ehi, rows, 0, a, b)
+    out[0] = x
+    delta = 64.0 * eps * max(abs(x), length)
+    ends = np.empty(2)
+    ends[0] = max(x - delta, a)
+    ends[1] = min(x + delta, b)
+    acc = np.empty(2)
+    pair = np.empty((2, 2), dtype=np.int64)
+    profile_rows(edges, coef, ndeg, m, lo, hi, rows, ends, acc, pair)
+    few0 = pair[0, 0] * (m + 1) + pair[0, 1]
+    few1 = pair[1, 0] * (m + 1) + pair[1, 1]
+    if few0 == few1:
+        return 1
+    vel = np.empty(2)
+    vrow = np.empty(2, dtype=np.int64)
+    cols = np.empty((2, coef.shape[2]))
+    profile_points(edges, coef, ndeg, m, r, lo, hi, elo, ehi, ends, acc, pair, vel, vrow, cols)
+    for i in range(2):
+        if math.isnan(acc[i]):
+            return 2
+    if pair[0, 0] * (m + 1) + pair[0, 1] != few0 or pair[1, 0] * (m + 1) + pair[1, 1] != few1:
+        return 1
+    return 0
+
+
+@_jit
 def envelope_velocity(
     s: FloatArray,
     origins: FloatArray,

@@ -916,7 +916,18 @@ def find_switch_points(
         rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
         if kernel is None or rows.min() < 0 or not _inside(kernel, np.array([a, b])):
             return locate(1, pair_key, a, b)
-        x = locate(0, pair_key, a, b, rows)
+        from .kernel import kink_locate
+
+        k, out = kernel, np.empty(1)
+        status = kink_locate(
+            k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, rows, a, b, length, out
+        )
+        if status == 0:
+            return float(out[0])
+        if status == 1:
+            return locate(1, pair_key, a, b)
+        # (the MVC NaN beside it: the check as boundary_profile makes it, on the direct path)
+        x = float(out[0])
         delta = 64 * _EPS * max(abs(x), length)
         ends = np.array([max(x - delta, a), min(x + delta, b)])
         few = _rows_pair_key(kernel, rows, limits.m)(ends)
