@@ -30,6 +30,25 @@ def robot_waypoints(system: Any, home: np.ndarray, seed: int) -> np.ndarray:
     return np.clip(wp, lo + 0.2, hi - 0.2)
 
 
+def robot_spline(robot: str, seed: int) -> tuple[Any, Any, list[Any]]:
+    """A shipped robot (:data:`ROBOTS`) on the cubic spline through its seeded
+    :func:`robot_waypoints`, with its URDF torque and velocity limits and the joint
+    acceleration limits of :data:`ROBOTS`: ``(system, path, limits)`` for ``Problem``."""
+    from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
+    from toptrack.path.explicit import SplinePath
+    from toptrack.system.urdf import UrdfSystem
+
+    system = UrdfSystem.from_robot(robot)
+    home, acc = ROBOTS[robot]
+    path = SplinePath(robot_waypoints(system, home, seed), coordinates=system.coordinates)
+    limits = [
+        ForceLimit(system.effort_limits),
+        VelocityLimit(system.velocity_limits),
+        AccelerationLimit(acc),
+    ]
+    return system, path, limits
+
+
 def random_arm(n: int, seed: int) -> tuple[CallableSystem, dict[str, np.ndarray]]:
     """A random n-DOF system with a configuration-dependent mass matrix and gravity.
 

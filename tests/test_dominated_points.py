@@ -20,28 +20,16 @@ import numpy as np
 import pytest
 
 import toptrack
-from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
-from toptrack.path.explicit import SplinePath
 from toptrack.solver import phase_plane
 from toptrack.solver.curves import CurveSet
 
 pytest.importorskip("pinocchio")
 
-from models import ROBOTS, robot_waypoints
+from models import robot_spline
 
 
 def _problem(robot: str, seed: int) -> toptrack.Problem:
-    from toptrack.system.urdf import UrdfSystem
-
-    system = UrdfSystem.from_robot(robot)
-    home, acc = ROBOTS[robot]
-    path = SplinePath(robot_waypoints(system, home, seed), coordinates=system.coordinates)
-    limits = [
-        ForceLimit(system.effort_limits),
-        VelocityLimit(system.velocity_limits),
-        AccelerationLimit(acc),
-    ]
-    return toptrack.Problem(system, path, limits)
+    return toptrack.Problem(*robot_spline(robot, seed))
 
 
 @pytest.mark.parametrize(("robot", "seed"), [("ur5", 0), ("ur5", 1), ("panda", 0)])

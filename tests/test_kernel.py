@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import toptrack
-from models import random_arm
+from models import random_arm, robot_spline
 from toptrack.integrate.rk import IntegrationFailure, VernerStepper
 from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
 from toptrack.limits.approximation import ChebyshevLimits
@@ -60,23 +60,6 @@ def _pchip_arm() -> toptrack.Problem:
             AccelerationLimit(lim["acceleration"]),
         ],
     )
-
-
-def _robot_spline(robot: str, seed: int) -> tuple[Any, SplinePath, list[Any]]:
-    """A shipped robot on the crosscheck's seeded random spline, with its URDF torque and
-    velocity limits and the crosscheck's joint acceleration limits: (system, path, limits)."""
-    from models import ROBOTS, robot_waypoints
-    from toptrack.system.urdf import UrdfSystem
-
-    system = UrdfSystem.from_robot(robot)
-    home, acc = ROBOTS[robot]
-    path = SplinePath(robot_waypoints(system, home, seed), coordinates=system.coordinates)
-    limits = [
-        ForceLimit(system.effort_limits),
-        VelocityLimit(system.velocity_limits),
-        AccelerationLimit(acc),
-    ]
-    return system, path, limits
 
 
 @pytest.mark.parametrize("case", ["a", "b"])
@@ -665,7 +648,7 @@ def test_compiled_crossing_scan_equals_the_python_one(
     pytest.importorskip("pinocchio")
     from toptrack.solver import curves
 
-    problem = toptrack.Problem(*_robot_spline(robot, 0))
+    problem = toptrack.Problem(*robot_spline(robot, 0))
     fast = toptrack.solve(problem, verify=False)
     monkeypatch.setattr(curves, "_COMPILED_MEET", False)
     slow = toptrack.solve(problem, verify=False)
@@ -766,7 +749,7 @@ def test_compiled_initial_active_is_the_python_decision(
     the Python function's (the independent form: with the compiled answer switched off)."""
     from toptrack.solver import curves
 
-    system, path, rows_ = _robot_spline(robot, 1)
+    system, path, rows_ = robot_spline(robot, 1)
     limits = ChebyshevLimits(ProjectedLimits(system, path, rows_))
     assert curves.compiled_kernel(limits) is not None
     rng = np.random.default_rng(3)
@@ -953,7 +936,7 @@ def test_the_assembly_locates_each_curve_once_with_the_values_of_one_call_per_po
     off), on a UR5 path whose profile crosses singular points on bridges."""
     from toptrack.solver import curves
 
-    problem = toptrack.Problem(*_robot_spline("ur5", 0))
+    problem = toptrack.Problem(*robot_spline("ur5", 0))
     batched = toptrack.solve(problem, verify=False)
     with monkeypatch.context() as mp:
         mp.setattr(curves.Curve, "compiled_locate", lambda self: False)
@@ -989,7 +972,7 @@ def test_switch_point_search_reusing_the_profile_s_columns_is_bitwise_the_same(
 
     found = 0
     for seed in (0, 2):
-        system, path, rows_ = _robot_spline(robot, seed)
+        system, path, rows_ = robot_spline(robot, seed)
         cheb = ChebyshevLimits(ProjectedLimits(system, path, rows_))
         grid = np.linspace(path.s_start, path.s_end, 1001)
         prof = sp.boundary_profile(cheb, grid)
@@ -1086,7 +1069,7 @@ def test_a_curve_crosses_a_breakpoint_without_shrinking_its_steps(robot: str) ->
     before the knot.  (With the right-hand side held at the window's edge beyond it, the
     steps shrank towards every knot, to ~1e-5 in time, and restarted small: three to five
     steps in that last 1 % on these splines, eight to ten in all.)"""
-    system, path, limits = _robot_spline(robot, 0)
+    system, path, limits = robot_spline(robot, 0)
     logged: list[Any] = []
     import toptrack.solver.phase_plane as pp
 
@@ -1148,7 +1131,7 @@ def test_a_kink_located_in_one_compiled_call_is_the_python_check_s(
         return 2
 
     for seed in (0, 1, 2):
-        system, path, rows_ = _robot_spline(robot, seed)
+        system, path, rows_ = robot_spline(robot, seed)
         cheb = ChebyshevLimits(ProjectedLimits(system, path, rows_))
         with monkeypatch.context() as mp:
             mp.setattr(kernel, "kink_locate", counted)
@@ -1166,7 +1149,7 @@ def test_a_kink_located_in_one_compiled_call_is_the_python_check_s(
 
     from toptrack.solver.curves import compiled_kernel
 
-    system, path, rows_ = _robot_spline(robot, 0)
+    system, path, rows_ = robot_spline(robot, 0)
     cheb = ChebyshevLimits(ProjectedLimits(system, path, rows_))
     k = compiled_kernel(cheb)
     assert k is not None

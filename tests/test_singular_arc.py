@@ -27,15 +27,13 @@ from scipy.integrate import quad, solve_ivp
 
 import toptrack
 from toptrack.integrate.rk import DENSE_NODES
-from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
 from toptrack.limits.base import ProjectedLimits
-from toptrack.path.explicit import SplinePath
 from toptrack.solver import kernel, phase_plane
 from toptrack.solver.singular_arc import SeriesStep
 
 pytest.importorskip("pinocchio")
 
-from models import ROBOTS, robot_waypoints
+from models import robot_spline
 
 
 def test_taylor_coefficients_of_a_chebyshev_stretch_are_numpy_s_derivatives() -> None:
@@ -79,17 +77,7 @@ def test_the_series_recursion_gives_back_the_solution_a_row_was_built_around() -
 
 
 def _problem(robot: str, seed: int) -> toptrack.Problem:
-    from toptrack.system.urdf import UrdfSystem
-
-    system = UrdfSystem.from_robot(robot)
-    home, acc = ROBOTS[robot]
-    path = SplinePath(robot_waypoints(system, home, seed), coordinates=system.coordinates)
-    limits = [
-        ForceLimit(system.effort_limits),
-        VelocityLimit(system.velocity_limits),
-        AccelerationLimit(acc),
-    ]
-    return toptrack.Problem(system, path, limits)
+    return toptrack.Problem(*robot_spline(robot, seed))
 
 
 @pytest.fixture(scope="module")

@@ -983,11 +983,11 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
                     )
                 )
     modes = {MAX: "maximum", MIN: "minimum"}
+    zero_inertia = "progress acceleration through a zero-inertia point"
     parts = _stretches(arcs)
     for k, (left, right) in enumerate(itertools.pairwise(parts)):
         a, b = left.last, right.first
         t = left.t_hi + left.offset
-        zero_inertia = "progress acceleration through a zero-inertia point"
         if left.curve is right.curve:  # the two halves of a series arc: at its point
             out.append(
                 (
