@@ -77,11 +77,19 @@ def test_adaptive_stepper_meets_tolerance(method: str, direction: float) -> None
 
 
 def test_truncated_step_restarts_from_same_start() -> None:
+    """A step cut at ``t`` ends at its continuous extension's value there (where an event
+    located on the extension vanishes), within the step's accuracy of the direct re-step
+    and of the exact solution ``tan t``; the cut step's own extension is re-stepped from
+    the same start."""
     step = VernerStep(riccati, VERNER98, 0.0, np.array([0.0]), 0.5)
     short = step.truncate(0.3)
     assert short.t1 == 0.3
-    assert short.y1[0] == step.exact(0.3)[0]
+    assert short.y0 is step.y0
+    assert short.y1[0] == step(0.3)[0]
+    assert abs(short.y1[0] - step.exact(0.3)[0]) < 1e-12
     assert abs(short.y1[0] - math.tan(0.3)) < 1e-11
+    assert abs(short(0.15)[0] - step.exact(0.15)[0]) < 1e-12
+    assert abs(short(0.15)[0] - math.tan(0.15)) < 1e-11
 
 
 def test_dense_output_on_and_beside_an_anchor() -> None:

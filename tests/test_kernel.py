@@ -487,7 +487,8 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
     degree-9 Hermite interpolant of the step's ends and of re-steps to three interior
     points, as ``step_scan`` calls it — against ``kernel.rk_nodes`` (a Verner re-step to
     every anchor) for the same step: within a quarter of the integrator's error scale
-    ``atol + rtol·|y|`` (the accepted step's own error estimate is ≤ 1 in it; measured:
+    ``atol + rtol·|y|`` (σ alone on a piece following a velocity limit, where ṡ is B/e(σ)
+    on both) (the accepted step's own error estimate is ≤ 1 in it; measured:
     ≤ 0.11 here, ≤ 0.06 on the UR5 benchmark spline); and of order 9 in the step size
     (halving h divides the difference by ~2¹⁰, here > 2⁸ in the median over steps whose
     difference is above round-off)."""
@@ -516,7 +517,10 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
         kernel.rk_nodes(*args_of(step), y0[0], y0[1], step.h, y1[0], y1[1], exact)
         kept = step._node_values()
         scale = step.piece.atol[:, None] + rtol * np.max(np.abs(exact), axis=1, keepdims=True)
-        assert np.all(np.abs(kept - exact) <= 0.25 * scale)
+        # (on a piece following a velocity limit both have ṡ = B / e(σ) at every anchor,
+        # a function of σ: their σ differ within the error scale, their ṡ by its slope)
+        rows = slice(0, 2) if step.piece.order == 2 else slice(0, 1)
+        assert np.all(np.abs(kept - exact)[rows] <= 0.25 * scale[rows])
         hermite += bool(np.any(kept != exact))
     assert hermite > 30  # (most of them are Hermite anchors)
 

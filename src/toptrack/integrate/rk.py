@@ -209,9 +209,12 @@ class VernerStep(Step):
         return barycentric(self._node_values(), self.t0, self.h, t)
 
     def truncate(self, t: float) -> VernerStep:
+        """The step ending at ``t`` at its continuous extension's state there (where an
+        event located on the extension makes its function vanish), its own extension
+        re-stepped from ``y0``."""
         if t == self.t1:
             return self
-        return VernerStep(self.fun, self.tableau, self.t0, self.y0, t - self.t0)
+        return VernerStep(self.fun, self.tableau, self.t0, self.y0, t - self.t0, self(t))
 
 
 class Stepper(ABC):
@@ -259,6 +262,11 @@ class Stepper(ABC):
     @abstractmethod
     def limit(self, h_max: float) -> None:
         """Make the next step no longer than ``h_max`` (> 0), e.g. to land on an end time."""
+
+    def restart(self, y: FloatArray) -> None:
+        """Continue from the state ``y`` at the current time instead (a projection of the
+        last step's end back onto an invariant of the problem)."""
+        self.y = np.asarray(y, dtype=float).copy()
 
 
 def _initial_step(
@@ -401,6 +409,12 @@ class DOP853Stepper(Stepper):
 
     def limit(self, h_max: float) -> None:
         self._solver.max_step = min(self.max_step, h_max)
+
+    def restart(self, y: FloatArray) -> None:
+        solver = self._solver
+        self.y = np.asarray(y, dtype=float).copy()
+        solver.y = self.y.copy()
+        solver.f = solver.fun(solver.t, solver.y)  # (the first stage of the next step)
 
     def step(self) -> ScipyStep:
         solver = self._solver

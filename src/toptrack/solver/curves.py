@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from ..integrate.rk import IntegrationFailure, Step, make_stepper
+from ..integrate.rk import IntegrationFailure, Step, barycentric, make_stepper
 from ..integrate.scalar import brentq
 from ..limits.base import Coefficients, ProjectedLimits
 from .jit import count_step
@@ -138,6 +138,23 @@ class PhaseRhs:
         self.n_evals += y.shape[1]
         co = self.coefficients(y[0])
         return np.vstack([y[1], self.acceleration(co, y[1])])
+
+    def on_velocity_limit(self, y: FloatArray) -> FloatArray:
+        """States ``y`` (``(2, N)``) with ``ṡ`` projected back onto the velocity limit an
+        order-1 piece follows, ``ṡ = bound / e`` (the ODE ``s̈ = −e′ṡ²/e`` keeps ``e ṡ``
+        only to the integrator's error, which would leave the limit violated by ~rtol);
+        unchanged where that is not a finite ``ṡ ≥ 0`` (as the compiled
+        :func:`toptrack.solver.kernel.on_velocity_limit`)."""
+        k = self.active.row
+        co = self.coefficients(y[0])
+        e = co.e[:, k]
+        bound = co.ehi[:, k] if self.active.side > 0 else co.elo[:, k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = bound / e
+        out = np.array(y, dtype=float)
+        ok = np.isfinite(v) & (v >= 0) & (e != 0)
+        out[1] = np.where(ok, v, out[1])
+        return out
 
 
 class ConstantRhs(PhaseRhs):
@@ -936,6 +953,47 @@ class _PieceStepper:
         raise NotImplementedError
 
 
+class _OnVelocityLimit(Step):
+    """A step of a piece that follows a velocity limit, its ``ṡ`` projected back onto the
+    limit (:meth:`PhaseRhs.on_velocity_limit`) at its end, its continuous extension's
+    anchors after the start and wherever the extension is evaluated, as the compiled steps
+    are (:func:`toptrack.solver.kernel.project_nodes`, :class:`~toptrack.solver.kernel.KernelStep`);
+    the stepper continues from the projected end."""
+
+    def __init__(self, inner: Step, rhs: PhaseRhs):
+        self.inner, self.rhs = inner, rhs
+        self.t0, self.t1 = inner.t0, inner.t1
+        self.y0 = inner.y0  # (on the limit: where the piece began on it, or a projected end)
+        self.y1 = rhs.on_velocity_limit(inner.y1[:, None])[:, 0]
+        self._nodes: FloatArray | None = None
+        self._anchored = hasattr(inner, "_node_values")
+        if self._anchored:  # (the anchors the curves' packing and scans look for)
+            self._node_values = self._projected_nodes
+
+    def _projected_nodes(self) -> FloatArray:
+        if self._nodes is None:
+            nodes = self.rhs.on_velocity_limit(self.inner._node_values())  # type: ignore[attr-defined]
+            nodes[:, 0], nodes[:, -1] = self.y0, self.y1
+            self._nodes = nodes
+        return self._nodes
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        y = np.asarray(
+            barycentric(self._projected_nodes(), self.t0, self.h, t)
+            if self._anchored
+            else self.inner(t),
+            dtype=float,
+        )
+        # (on the limit between the anchors too: their interpolation of ṡ = bound / e is
+        # off it by up to ~1e-9 on long steps)
+        return self.rhs.on_velocity_limit(y.reshape(2, -1)).reshape(y.shape)
+
+    def truncate(self, t: float) -> _OnVelocityLimit:
+        if t == self.t1:
+            return self
+        return _OnVelocityLimit(self.inner.truncate(t), self.rhs)
+
+
 class _NumpyStepper(_PieceStepper):
     """The numpy path: any stepper of :mod:`toptrack.integrate.rk`, events by
     :func:`_first_event`."""
@@ -952,12 +1010,15 @@ class _NumpyStepper(_PieceStepper):
         atol: ArrayLike,
         first_step: float | None,
     ):
-        self.ev = ev
+        self.ev, self.rhs = ev, rhs
         self.stepper = make_stepper(method, rhs, t, y, direction, rtol, atol, first_step)
         self.last_step_size = self.stepper.last_step_size
 
     def step(self) -> tuple[Step, tuple[float, int] | None]:
         step = self.stepper.step()
+        if self.rhs.active.order == 1:  # (back onto the velocity limit it follows)
+            step = _OnVelocityLimit(step, self.rhs)
+            self.stepper.restart(step.y1)
         count_step(compiled=False)  # (jit="auto": the numpy path's budget)
         self.last_step_size = self.stepper.last_step_size
         return step, _first_event(step, self.ev)

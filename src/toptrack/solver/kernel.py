@@ -378,7 +378,8 @@ def accel(
     buf: FloatArray,
 ) -> float:
     """``s̈`` with the active row at its bound (``order_ = 2``: columns a, b, c, d of the
-    row; ``1``: columns e, e′ of the followed velocity row).
+    row; ``1``: columns e, e′ of the followed velocity row — ``bound`` is then that row's
+    bound B, ``e ṡ = B``, which only :func:`on_velocity_limit` uses).
 
     Beyond the window ``[wlo, whi]`` (the stretch between two breakpoints the curve is on)
     the window's last stretch's series is continued, up to :data:`EXTEND` of its width (NaN
@@ -386,22 +387,114 @@ def accel(
     and the breakpoint is located as an event (the step is cut there; its part before the
     knot depends on the continuation only through the smoothness the step's error control
     checks)."""
-    s = origin + sigma
-    if math.isnan(s):
+    if not active_values(edges, coef, ndeg, acols, origin, wlo, whi, sigma, buf):
         return nan
-    if wlo <= s <= whi:
-        columns(edges, coef, ndeg, s, acols, buf)
-    else:
-        k, x = position(edges, clip(s, wlo, whi))
-        lo, hi = edges[k], edges[k + 1]
-        x = (2.0 * s - (lo + hi)) / (hi - lo)
-        if abs(x) <= 1.0 + 2.0 * EXTEND:
-            clenshaw(coef, ndeg[k], k, x, acols, buf)
-        else:
-            return nan
     if order_ == 2:
         return float((bound - buf[1] * sd * sd - buf[3] * sd - buf[2]) / buf[0])
     return float(-buf[1] * sd * sd / buf[0])
+
+
+@_jit
+def active_values(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    origin: float,
+    wlo: float,
+    whi: float,
+    sigma: float,
+    buf: FloatArray,
+) -> bool:
+    """The active columns ``acols`` at ``s = origin + σ`` into ``buf``, as :func:`accel`
+    takes them (the window's last stretch continued beyond it); ``False`` where they are
+    NaN (``σ`` NaN, or further than :data:`EXTEND` beyond the window)."""
+    s = origin + sigma
+    if math.isnan(s):
+        return False
+    if wlo <= s <= whi:
+        columns(edges, coef, ndeg, s, acols, buf)
+        return True
+    k, x = position(edges, clip(s, wlo, whi))
+    lo, hi = edges[k], edges[k + 1]
+    x = (2.0 * s - (lo + hi)) / (hi - lo)
+    if abs(x) <= 1.0 + 2.0 * EXTEND:
+        clenshaw(coef, ndeg[k], k, x, acols, buf)
+        return True
+    return False
+
+
+@_jit
+def on_velocity_limit(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    sigma: float,
+    sd: float,
+    buf: FloatArray,
+) -> float:
+    """``ṡ`` on the followed velocity limit at ``σ``: ``bound / e`` of the row (columns
+    ``acols`` = e, e′), the state projected back onto the curve ``e ṡ = bound`` its ODE
+    ``s̈ = −e′ṡ²/e`` keeps only to the integrator's error (which would leave the limit
+    violated by ~rtol); ``sd`` itself where that is not a finite ``ṡ ≥ 0``."""
+    if not active_values(edges, coef, ndeg, acols, origin, wlo, whi, sigma, buf):
+        return sd
+    e = buf[0]
+    if e == 0.0:
+        return sd
+    v = bound / e
+    return v if (math.isfinite(v) and v >= 0.0) else sd
+
+
+@_jit
+def project_points(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    y: FloatArray,
+) -> None:
+    """Every state ``y[:, i]`` (``(2, N)``) of a piece following a velocity limit onto it
+    (:func:`on_velocity_limit`): the continuous extension's values between its anchors too,
+    whose interpolation of ``ṡ = bound / e`` is off it by up to ~1e-9 on long steps."""
+    buf = np.empty(acols.size)
+    for i in range(y.shape[1]):
+        y[1, i] = on_velocity_limit(
+            edges, coef, ndeg, acols, bound, origin, wlo, whi, y[0, i], y[1, i], buf
+        )
+
+
+@_jit
+def project_nodes(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    node: FloatArray,
+) -> None:
+    """On a piece following a velocity limit (``order_ = 1``), every anchor but the first
+    (the step's start, already on it) onto the limit (:func:`on_velocity_limit`)."""
+    if order_ != 1:
+        return
+    buf = np.empty(acols.size)
+    for p in range(1, node.shape[1]):
+        node[1, p] = on_velocity_limit(
+            edges, coef, ndeg, acols, bound, origin, wlo, whi, node[0, p], node[1, p], buf
+        )
 
 
 @_jit
@@ -531,6 +624,7 @@ def rk_nodes(
         out[1, j] = res[1]
     out[0, cheb.size - 1] = y1s
     out[1, cheb.size - 1] = y1v
+    project_nodes(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, out)
 
 
 @_jit
@@ -889,6 +983,8 @@ def step_scan(
         h *= shrink if shrink > 0.2 else 0.2  # (NaN: 0.2, as Python's max)
         max_growth = 1.0
     y1s, y1v = res[0], res[1]
+    if order_ == 1:  # (back onto the velocity limit the piece follows)
+        y1v = on_velocity_limit(edges, coef, ndeg, acols, bound, origin, wlo, whi, y1s, y1v, buf)
     result[0] = t + hs
     result[1] = y1s
     result[2] = y1v
@@ -1086,6 +1182,7 @@ def hermite_nodes(
             for i in range(n2 - 2, -1, -1):
                 acc = acc * (x - z[i]) + q[i]
             out[c, p] = acc
+    project_nodes(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, out)
 
 
 @_jit
@@ -1281,6 +1378,10 @@ def rk_restep(
     buf = np.empty(4)
     kk = np.empty((tab_b.size, 2))
     rk(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, h, out, buf, kk)
+    if order_ == 1:  # (back onto the velocity limit the piece follows)
+        out[1] = on_velocity_limit(
+            edges, coef, ndeg, acols, bound, origin, wlo, whi, out[0], out[1], buf
+        )
 
 
 @_jit
@@ -2870,6 +2971,13 @@ class KernelStep(Step):
         flat = np.ascontiguousarray(tt.ravel())
         out = np.empty((2, flat.size))
         dense_points(self._node_values(), self.t0, self.h, flat, out)
+        piece = self.piece
+        if piece.order == 1:  # (on the velocity limit between the anchors too)
+            k = piece.k
+            project_points(
+                k.edges, k.coef, k.ndeg, piece.acols, piece.bound, piece.origin, piece.wlo,
+                piece.whi, out,
+            )  # fmt: skip
         return out[:, 0] if tt.ndim == 0 else out.reshape(2, *tt.shape)
 
     def path_acceleration(self, sigma: FloatArray, sd: FloatArray) -> FloatArray:
@@ -2883,10 +2991,13 @@ class KernelStep(Step):
         return out
 
     def truncate(self, t: float) -> KernelStep:
+        """The step ending at ``t`` at its continuous extension's state there (where an
+        event located on the extension makes its function vanish: a fresh re-step would
+        differ by the extension's error, ~1e-8 of the state at rtol 1e-6, and start the next
+        piece off the limit that became active), its anchors :meth:`KernelPiece.nodes`."""
         if t == self.t1:
             return self
-        h = t - self.t0
-        return KernelStep(self.piece, self.t0, h, self.y0, self.piece.restep(self.y0, h), None)
+        return KernelStep(self.piece, self.t0, t - self.t0, self.y0, self(t), None)
 
 
 class KernelPiece:
@@ -2922,8 +3033,8 @@ class KernelPiece:
         self.acols = kernel.active_columns(row, order)
         if order == 2:
             self.bound = float(kernel.hi[row] if side > 0 else kernel.lo[row])
-        else:
-            self.bound = 0.0
+        else:  # (the followed velocity row's: e ṡ = bound, on_velocity_limit)
+            self.bound = float(kernel.ehi[row] if side > 0 else kernel.elo[row])
         self.origin = origin
         self.wlo, self.whi = window if window is not None else (-math.inf, math.inf)
         self.kinds, self.rows, self.sides, self.values = kinds, rows, sides, values
@@ -2972,6 +3083,8 @@ class KernelPiece:
         )
 
     def restep(self, y0: FloatArray, h: float) -> FloatArray:
+        """The state one direct Runge–Kutta step of size ``h`` after ``y0`` (onto the
+        followed velocity limit on an order-1 piece): the exact extension's value there."""
         out = np.empty(4)
         rk_restep(*self._rhs_args(), float(y0[0]), float(y0[1]), h, out)
         self._count(_TAB_B.size)
