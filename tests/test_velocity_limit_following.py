@@ -13,6 +13,9 @@ model directly (``ProjectedLimits``, not the solver's interpolants)."""
 
 from __future__ import annotations
 
+import itertools
+import re
+
 import numpy as np
 import pytest
 
@@ -21,6 +24,7 @@ from models import random_arm, random_waypoints
 from toptrack.limits import AccelerationLimit, ForceLimit, VelocityLimit
 from toptrack.limits.base import ProjectedLimits
 from toptrack.path.explicit import SplinePath
+from toptrack.solver import phase_plane
 from toptrack.verify import VIOLATION_TOLERANCE
 
 # random arms whose optimum follows a velocity limit; at rtol 1e-6 before the projection:
@@ -85,3 +89,58 @@ def test_every_anchor_of_a_following_piece_is_on_its_limit(jit: str) -> None:
             rel = np.abs(co.e[:, row] * y[1] - bound) / np.abs(bound)
             worst = max(worst, float(np.max(rel[1:])))
     assert worst <= 1e-12, worst
+
+
+def _transition(text: str) -> tuple[str, str] | None:
+    """``(from, to)`` of an event's text: ``"X → Y"``, or ``"… (X → Y)"`` of a switch."""
+    m = re.search(r"\(([^()]*) → ([^()]*)\)\s*$", text)
+    if m:
+        return m.group(1), m.group(2)
+    if " → " in text and "(" not in text:
+        a, b = text.split(" → ")
+        return a, b
+    return None
+
+
+# velocity limits followed by curves that change their active limit at one point, met by
+# others there (each case was wrong once while these changes were made: (3, 4) lost its
+# ``a3 lower → v1 limit``, (4, 15) said ``v1 → a4 upper``, ``a4 upper → v1``,
+# ``v1 → a4 upper`` at one s, (3, 10), (4, 12), (6, 1) undid events where they happened)
+CHAINS = [(3, 4), (4, 15), (2, 1), (3, 10), (4, 12), (6, 1), (6, 23)]
+
+
+@pytest.mark.parametrize(("n", "seed"), CHAINS, ids=[f"n{n}-seed{s}" for n, s in CHAINS])
+def test_the_events_chain(n: int, seed: int) -> None:
+    """Each change of the active limit starts from the limit the one before went to, and no
+    change is undone at the point where it happens: the sequence of limits the optimum
+    follows, read off the events, is consistent (an independent property of the list; at the
+    previous commit it held on all 220 problems of the review sweep)."""
+    events = toptrack.solve(_problem(n, seed), verify=False).result.events
+    chain = [(e[1], _transition(e[3])) for e in events]
+    assert any(tr is not None for _, tr in chain)
+    for (s_a, a), (s_b, b) in itertools.pairwise(chain):
+        if a is None or b is None:
+            continue
+        assert a[1] == b[0], (n, seed, s_a, a, s_b, b)
+        assert not (abs(s_a - s_b) <= 1e-12 and a == b[::-1]), (n, seed, s_a, a, b)
+
+
+def test_net_saturations_merge_a_chain_at_one_point() -> None:
+    """Hand-made lists: a chain at one point becomes its net change, or nothing where it
+    comes back; events apart, or not chaining, are kept as they are."""
+    net = phase_plane._net_saturations
+    sat = "saturation"
+    run = [
+        (1.0, 0.5, sat, "v1 limit → a4 upper"),
+        (1.0, 0.5 + 4e-16, sat, "a4 upper → v1 limit"),
+        (1.0, 0.5, sat, "v1 limit → a4 upper"),
+    ]
+    assert net(run, 1e-15) == [(1.0, 0.5, sat, "v1 limit → a4 upper")]
+    assert net(run[:2], 1e-15) == []
+    assert net(run, 0.0) == run  # (4e-16 apart: not one point at no slack)
+    apart = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (2.0, 0.6, sat, "v1 limit → a1 upper")]
+    assert net(apart, 1e-15) == apart
+    other = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (1.0, 0.5, sat, "a2 upper → v2 limit")]
+    assert net(other, 1e-15) == other
+    switch = [(1.0, 0.5, "switch", "maximum → minimum progress acceleration (a1 upper → a1 lower)")]
+    assert net(switch + switch, 1e-15) == switch + switch

@@ -908,11 +908,19 @@ def _clip_to(curve: Curve, s: float, length: float) -> float:
     return s
 
 
-def _active_at(curve: Curve, t: float) -> Active:
+def _active_at(curve: Curve, t: float, inside: float | None = None) -> Active:
+    """The active row of ``curve`` at its time ``t``; with ``inside``, of the piece that goes
+    on from ``t`` toward ``inside`` (at a change of the active row, the one on that side:
+    an arc of the envelope that begins or ends there has that piece)."""
     for piece in curve.pieces:
         for st in piece.steps:
-            if min(st.t0, st.t1) <= t <= max(st.t0, st.t1):
+            lo, hi = min(st.t0, st.t1), max(st.t0, st.t1)
+            if not lo <= t <= hi:
+                continue
+            if inside is None or inside == t or (hi > t if inside > t else lo < t):
                 return piece.active
+    if inside is not None:
+        return _active_at(curve, t)
     return curve.pieces[-1].active if curve.pieces else Active(-1, 0)
 
 
@@ -952,7 +960,7 @@ def _stretches(arcs: list[Arc]) -> list[_Stretch]:
     for arc in arcs:
         c = arc.curve
         if c.through is None:
-            first, last = _active_at(c, arc.t_lo), _active_at(c, arc.t_hi)
+            first, last = _active_at(c, arc.t_lo, arc.t_hi), _active_at(c, arc.t_hi, arc.t_lo)
             out.append(_Stretch(c, c.mode, first, last, arc.s_hi, arc.t_lo, arc.t_hi, arc.offset))
             continue
         t_point, s_point, row = c.through
@@ -1040,6 +1048,32 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
             )
         out.append((t, left.s_hi, kind, detail))
     out.sort(key=lambda e: e[0])
+    if not arcs:
+        return out
+    extent = max(max(abs(a.s_lo), abs(a.s_hi)) for a in arcs)
+    return _net_saturations(out, 64 * _EPS * extent)
+
+
+def _net_saturations(
+    events: list[tuple[float, float, str, str]], slack: float
+) -> list[tuple[float, float, str, str]]:
+    """``events`` with each run of saturations at one point (``s`` within ``slack``) that
+    chain — each from the limit the one before went to — as its net change, and none where
+    the run comes back to its first limit: two curves that change their active limit at the
+    same point, located on each to round-off, with the envelope passing from one to the
+    other there (``v1 → a4 upper``, ``a4 upper → v1``, ``v1 → a4 upper`` at one s)."""
+    out: list[tuple[float, float, str, str]] = []
+    for ev in events:
+        last = out[-1] if out else None
+        if last is not None and ev[2] == last[2] == "saturation" and abs(ev[1] - last[1]) <= slack:
+            a_from, a_to = last[3].split(" → ")
+            b_from, b_to = ev[3].split(" → ")
+            if a_to == b_from:
+                out.pop()
+                if a_from != b_to:
+                    out.append((last[0], last[1], "saturation", f"{a_from} → {b_to}"))
+                continue
+        out.append(ev)
     return out
 
 
