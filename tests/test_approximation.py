@@ -144,6 +144,35 @@ def test_chebyshev_coefficients_are_the_type_two_dct(n: int) -> None:
     np.testing.assert_array_equal(_cheb_coefficients(v[:, 0]), coef[:, 0])
 
 
+@pytest.mark.parametrize("points", [5, 63, 64, 1004])
+def test_chebyshev_sums_against_an_extended_precision_sum(points: int) -> None:
+    """Both bases of ``_chebyshev_sum`` — ``cos(j arccos x)`` below ``_RECURRENCE`` points,
+    the three-term recurrence from there — against numpy's ``chebval`` (Clenshaw) in
+    extended precision, on decaying and on non-decaying coefficients (degree 31, ends ±1
+    included): within 4e-15 of the series' size, resp. 2e-14 · degree."""
+    from numpy.polynomial import chebyshev
+
+    from toptrack.limits.approximation import _RECURRENCE, _chebyshev_sum
+
+    assert 5 < _RECURRENCE <= 64
+    rng = np.random.default_rng(points)
+    x = rng.uniform(-1.0, 1.0, points)
+    x[:2] = (-1.0, 1.0)
+    for decay, tol in ((2.0, 4e-15), (0.0, 2e-14 * 31)):
+        coef = rng.standard_normal((32, 3)) / np.arange(1, 33)[:, None] ** decay
+        ref = np.array(
+            [
+                [
+                    chebyshev.chebval(np.longdouble(xi), coef[:, c].astype(np.longdouble))
+                    for c in range(3)
+                ]
+                for xi in x
+            ]
+        )
+        got = _chebyshev_sum(coef, x)
+        assert np.max(np.abs(got - ref)) <= tol * float(np.max(np.abs(ref)))
+
+
 def test_a_result_that_fails_with_the_interpolants_is_solved_again_directly() -> None:
     """PCHIP through 0, 1, 1 + 1e-4, 1, 0 (a random 2-DOF arm, second joint held): beside the
     near-duplicate waypoint q′ falls to ~1e-4 of its size within a stretch, s̈ and ṡ² grow

@@ -57,12 +57,32 @@ def _cheb_coefficients(values: FloatArray) -> FloatArray:
 
 def _chebyshev_sum(coef: FloatArray, x: FloatArray) -> FloatArray:
     """``Σ_j c_j T_j(x)`` for coefficient columns ``coef`` (``(n, k)``) at ``x`` (``(N,)``,
-    in [−1, 1]): the basis ``T_j(x) = cos(j arccos x)`` in one vectorized call, then one
-    matrix product for all columns."""
-    theta = np.arccos(np.clip(x, -1.0, 1.0))
-    basis = np.cos(np.multiply.outer(theta, np.arange(coef.shape[0], dtype=float)))
-    out: FloatArray = basis @ coef
+    in [−1, 1]): the basis ``T_j(x)``, then one matrix product for all columns.  The basis
+    is ``cos(j arccos x)`` in one vectorized call for a few points, the three-term recurrence
+    ``T_j = 2x T_j−1 − T_j−2`` on all of them at once for many (:data:`_RECURRENCE` or more:
+    4–6× cheaper there, as accurate — ~1e-15 of the series' size either way against an
+    extended-precision sum — and a Python loop over the degree that costs more on a few)."""
+    xx = np.clip(x, -1.0, 1.0)
+    n = coef.shape[0]
+    if xx.size < _RECURRENCE:
+        theta = np.arccos(xx)
+        basis = np.cos(np.multiply.outer(theta, np.arange(n, dtype=float)))
+        out: FloatArray = basis @ coef
+        return out
+    t = np.empty((n, xx.size))
+    t[0] = 1.0
+    if n > 1:
+        t[1] = xx
+    x2 = 2.0 * xx
+    for j in range(2, n):
+        np.multiply(x2, t[j - 1], out=t[j])
+        t[j] -= t[j - 2]
+    out = t.T @ coef
     return out
+
+
+_RECURRENCE = 64
+"""Points from which :func:`_chebyshev_sum` takes the basis by its recurrence."""
 
 
 _FIRST = 32
