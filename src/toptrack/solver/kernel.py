@@ -290,6 +290,22 @@ def all_columns(
     """:func:`columns` for every column: Clenshaw's recurrence over contiguous rows of
     ``coef`` (each column's arithmetic that of :func:`columns`, so the MVC sampled here and
     the MVC of a few rows, :func:`profile_rows` and :func:`pair_mvc`, agree bitwise)."""
+    ncol = coef.shape[2]
+    all_columns_with(edges, coef, ndeg, s, out, np.empty(ncol), np.empty(ncol))
+
+
+@_jit
+def all_columns_with(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    s: float,
+    out: FloatArray,
+    c1: FloatArray,
+    c2: FloatArray,
+) -> None:
+    """:func:`all_columns` with the scratch rows ``c1``, ``c2`` (one column each) given: a
+    loop over many points allocates them once."""
     k, x = position(edges, s)
     ncol = coef.shape[2]
     if not (abs(x) <= 1.0 + 2.0 * margin):
@@ -297,8 +313,9 @@ def all_columns(
             out[i] = nan
         return
     x2 = 2.0 * x
-    c1 = np.zeros(ncol)
-    c2 = np.zeros(ncol)
+    for i in range(ncol):
+        c1[i] = 0.0
+        c2[i] = 0.0
     # two terms a pass, the two partial sums trading places (b_j into c2, then b_j−1 into
     # c1): the same arithmetic as one term a pass with its copy, half the memory traffic
     j = ndeg[k] - 1
@@ -1759,9 +1776,10 @@ def profile_points(
     ``rows.max_velocity``; -1 where unbounded); every column there (:func:`all_columns`) in
     the rows of ``cols``, for :func:`tangent_known` and :func:`velocity_known`."""
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
+    c1, c2 = np.empty(coef.shape[2]), np.empty(coef.shape[2])
     for p in range(s.size):
         co = cols[p]
-        all_columns(edges, coef, ndeg, s[p], co)
+        all_columns_with(edges, coef, ndeg, s[p], co, c1, c2)
         if m > 0:
             best, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
             acc[p] = best
@@ -2079,8 +2097,9 @@ def tangent_values(
     co = np.empty(coef.shape[2])
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     bounds = np.empty(2)
+    c1, c2 = np.empty(coef.shape[2]), np.empty(coef.shape[2])
     for p in range(s.size):
-        all_columns(edges, coef, ndeg, s[p], co)
+        all_columns_with(edges, coef, ndeg, s[p], co, c1, c2)
         v, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
         if bj < 0 or not math.isfinite(v):
             out[p] = nan
@@ -2134,11 +2153,12 @@ def velocity_values(
     ncol = coef.shape[2]
     co = np.empty(ncol)
     bounds = np.empty(2)
+    c1, c2 = np.empty(ncol), np.empty(ncol)
     for p in range(s.size):
         if r == 0:
             out[p] = nan
             continue
-        all_columns(edges, coef, ndeg, s[p], co)
+        all_columns_with(edges, coef, ndeg, s[p], co, c1, c2)
         out[p] = _velocity_at(co, m, r, lo, hi, elo, ehi, bounds)
 
 
