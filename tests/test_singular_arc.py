@@ -187,3 +187,23 @@ def test_a_solve_with_arcs_is_the_solve_with_short_bridges(
     for ea, eb in zip(a, b, strict=True):
         assert ea[1] == pytest.approx(eb[1], abs=2e-6 * length), (ea, eb)
         assert ea[0] == pytest.approx(eb[0], abs=1e-5 * with_arcs.duration), (ea, eb)
+
+
+@pytest.mark.parametrize(("robot", "seed"), [("ur5", 8), ("panda", 21)])
+def test_an_arc_holds_its_row_within_the_dense_check_at_a_loose_tolerance(
+    robot: str, seed: int
+) -> None:
+    """The arc holds its row at the bound to its equation's residual; with the arc's
+    tolerance following rtol all the way, these two at rtol 1e-6 exceeded an acceleration
+    bound on a series arc by 1.75e-9 and 1.07e-9 of it (past the dense check's 1e-9, so that
+    the solve was repeated directly).  With it capped (``singular_arc.RTOL_CAP``) the
+    interpolated solve's own result — no retry — passes, with an arc on the optimum."""
+    from toptrack.verify import VIOLATION_TOLERANCE
+
+    system, path, limits = robot_spline(robot, seed)
+    sol = toptrack.solve(toptrack.Problem(system, path, limits), rtol=1e-6, simulate=False)
+    assert sol.status == "optimal", sol.message
+    assert "retry" not in sol.options, sol.options["retry"]
+    assert any(isinstance(sg.step, SeriesStep) for sg in sol.result.time_law.segments)
+    assert sol.checks is not None
+    assert max(sol.checks.relative_violations.values()) <= VIOLATION_TOLERANCE

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import re
+from typing import Any
 
 import numpy as np
 import pytest
@@ -60,6 +61,10 @@ def test_no_limit_is_exceeded_at_a_loose_tolerance(
     sol = toptrack.solve(_problem(n, seed), rtol=rtol, jit=jit, simulate=False)
     assert _following(sol), "the optimum of this case follows a velocity limit"
     assert sol.status == "optimal", sol.message
+    # (the first solve's own result: a failed one would be solved again evaluating the
+    # dynamics directly, on the numpy path, which would hide a fault of the compiled one)
+    assert "retry" not in sol.options, sol.options["retry"]
+    assert ("compiled" in sol.options["implementation"]) == (jit == "on")
     assert sol.checks is not None
     for kind, value in sol.checks.relative_violations.items():
         assert value <= VIOLATION_TOLERANCE, (kind, value)
@@ -67,28 +72,36 @@ def test_no_limit_is_exceeded_at_a_loose_tolerance(
 
 @pytest.mark.parametrize("jit", ["on", "off"])
 def test_every_anchor_of_a_following_piece_is_on_its_limit(jit: str) -> None:
-    """``e ṡ = B`` at every anchor of every step after a piece's start, with ``e`` from the
-    model directly: to the interpolants' error (≤ 1e-12 here), where the unprojected
-    integration at rtol 1e-6 is off by ~1e-6."""
+    """``e ṡ = B`` on every step of a piece that follows a velocity limit, with ``e`` from
+    the model directly, to the interpolants' error (≤ 1e-12 here): at the step's end and
+    its continuous extension's anchors as stored (after the start, which is where the piece
+    began or the projected end before it), and at the midpoints between the anchors as the
+    step evaluates them.  Unprojected, the integration at rtol 1e-4 is off by ~1e-5 at the
+    anchors, and the anchors' interpolant by up to ~5e-9 between them."""
     problem = _problem(2, 12)
-    sol = toptrack.solve(problem, rtol=1e-6, jit=jit, verify=False)
+    sol = toptrack.solve(problem, rtol=1e-4, jit=jit, verify=False)
     direct = ProjectedLimits(problem.system, problem.path, problem.limits)
-    worst = 0.0
     pieces = _following(sol)
     assert pieces
-    for curve, piece in pieces:
+
+    def worst_of(curve: Any, piece: Any, y: np.ndarray) -> float:
         row, side = piece.active.row, piece.active.side
+        # (the piece's rows are those of its stretch between knots: a step cut at a knot
+        # may end a re-step's error beyond it, where its rows are taken at the knot)
+        lo, hi = piece.rhs.window or (-np.inf, np.inf)
+        co = direct.evaluate(np.clip(curve.origin + y[0], lo, hi))
+        bound = co.ehi[:, row] if side > 0 else co.elo[:, row]
+        return float(np.max(np.abs(co.e[:, row] * y[1] - bound) / np.abs(bound)))
+
+    at_anchors = between = 0.0
+    for curve, piece in pieces:
         for step in piece.steps:
-            y = step(step.theta_nodes())
-            # (the piece's rows are those of its stretch between knots: a step cut at a knot
-            # may end a re-step's error beyond it, where its rows are taken at the knot)
-            lo, hi = piece.rhs.window or (-np.inf, np.inf)
-            s = np.clip(curve.origin + y[0], lo, hi)
-            co = direct.evaluate(s)
-            bound = co.ehi[:, row] if side > 0 else co.elo[:, row]
-            rel = np.abs(co.e[:, row] * y[1] - bound) / np.abs(bound)
-            worst = max(worst, float(np.max(rel[1:])))
-    assert worst <= 1e-12, worst
+            stored = np.column_stack([step._node_values()[:, 1:], step.y1])
+            at_anchors = max(at_anchors, worst_of(curve, piece, stored))
+            theta = step.theta_nodes()
+            between = max(between, worst_of(curve, piece, step(0.5 * (theta[1:] + theta[:-1]))))
+    assert at_anchors <= 1e-12, at_anchors
+    assert between <= 1e-12, between
 
 
 def _transition(text: str) -> tuple[str, str] | None:
@@ -109,13 +122,15 @@ def _transition(text: str) -> tuple[str, str] | None:
 CHAINS = [(3, 4), (4, 15), (2, 1), (3, 10), (4, 12), (6, 1), (6, 23)]
 
 
+@pytest.mark.parametrize("rtol", [1e-10, 1e-6, 1e-4])
 @pytest.mark.parametrize(("n", "seed"), CHAINS, ids=[f"n{n}-seed{s}" for n, s in CHAINS])
-def test_the_events_chain(n: int, seed: int) -> None:
+def test_the_events_chain(n: int, seed: int, rtol: float) -> None:
     """Each change of the active limit starts from the limit the one before went to, and no
     change is undone at the point where it happens: the sequence of limits the optimum
-    follows, read off the events, is consistent (an independent property of the list; at the
-    previous commit it held on all 220 problems of the review sweep)."""
-    events = toptrack.solve(_problem(n, seed), verify=False).result.events
+    follows, read off the events, is consistent (an independent property of the list; it
+    held on all 220 problems of the review sweep at rtol 1e-10 before these changes, and
+    after them at rtol 1e-10, 1e-6 and 1e-4)."""
+    events = toptrack.solve(_problem(n, seed), rtol=rtol, verify=False).result.events
     chain = [(e[1], _transition(e[3])) for e in events]
     assert any(tr is not None for _, tr in chain)
     for (s_a, a), (s_b, b) in itertools.pairwise(chain):
@@ -126,8 +141,10 @@ def test_the_events_chain(n: int, seed: int) -> None:
 
 
 def test_net_saturations_merge_a_chain_at_one_point() -> None:
-    """Hand-made lists: a chain at one point becomes its net change, or nothing where it
-    comes back; events apart, or not chaining, are kept as they are."""
+    """Hand-made lists: a chain at one point that goes back and forth becomes its net
+    change; a touch of a limit (there and back, or through it to a third) at one point,
+    events apart, events that do not chain, switches and names that do not parse are kept
+    as they are."""
     net = phase_plane._net_saturations
     sat = "saturation"
     run = [
@@ -136,11 +153,15 @@ def test_net_saturations_merge_a_chain_at_one_point() -> None:
         (1.0, 0.5, sat, "v1 limit → a4 upper"),
     ]
     assert net(run, 1e-15) == [(1.0, 0.5, sat, "v1 limit → a4 upper")]
-    assert net(run[:2], 1e-15) == []
+    assert net(run[:2], 1e-15) == run[:2]  # (touched and left: kept)
     assert net(run, 0.0) == run  # (4e-16 apart: not one point at no slack)
+    through = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (1.0, 0.5, sat, "v1 limit → a2 lower")]
+    assert net(through, 1e-15) == through
     apart = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (2.0, 0.6, sat, "v1 limit → a1 upper")]
     assert net(apart, 1e-15) == apart
     other = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (1.0, 0.5, sat, "a2 upper → v2 limit")]
     assert net(other, 1e-15) == other
     switch = [(1.0, 0.5, "switch", "maximum → minimum progress acceleration (a1 upper → a1 lower)")]
     assert net(switch + switch, 1e-15) == switch + switch
+    odd = [(1.0, 0.5, sat, "x → y → z upper"), (1.0, 0.5, sat, "z upper → x → y")]
+    assert net(odd, 1e-15) == odd

@@ -144,7 +144,9 @@ class PhaseRhs:
         order-1 piece follows, ``ṡ = bound / e`` (the ODE ``s̈ = −e′ṡ²/e`` keeps ``e ṡ``
         only to the integrator's error, which would leave the limit violated by ~rtol);
         unchanged where that is not a finite ``ṡ ≥ 0`` (as the compiled
-        :func:`toptrack.solver.kernel.on_velocity_limit`)."""
+        :func:`toptrack.solver.kernel.on_velocity_limit`, but with ``s`` clipped to the
+        window where that continues the series: ~e′·(s − edge) apart, round-off at a knot
+        located as an event)."""
         k = self.active.row
         co = self.coefficients(y[0])
         e = co.e[:, k]
@@ -963,7 +965,9 @@ class _OnVelocityLimit(Step):
     def __init__(self, inner: Step, rhs: PhaseRhs):
         self.inner, self.rhs = inner, rhs
         self.t0, self.t1 = inner.t0, inner.t1
-        self.y0 = inner.y0  # (on the limit: where the piece began on it, or a projected end)
+        # (on the limit: a projected end, or where the piece began on it — to the noise
+        # allowance of the event that found it)
+        self.y0 = inner.y0
         self.y1 = rhs.on_velocity_limit(inner.y1[:, None])[:, 0]
         self._nodes: FloatArray | None = None
         self._anchored = hasattr(inner, "_node_values")

@@ -504,7 +504,8 @@ def project_nodes(
     node: FloatArray,
 ) -> None:
     """On a piece following a velocity limit (``order_ = 1``), every anchor but the first
-    (the step's start, already on it) onto the limit (:func:`on_velocity_limit`)."""
+    (the step's start: a projected end, or where the piece began on the limit — to the
+    event's noise allowance) onto the limit (:func:`on_velocity_limit`)."""
     if order_ != 1:
         return
     buf = np.empty(acols.size)
@@ -797,8 +798,19 @@ def event_at(
     g: FloatArray,
     st: FloatArray,
 ) -> float:
-    """Event ``e`` on the continuous extension at ``θ`` (NaN → +inf: no information)."""
+    """Event ``e`` on the continuous extension at ``θ`` (NaN → +inf: no information) — on
+    a piece following a velocity limit its state projected onto the limit, as
+    :class:`KernelStep` evaluates it, so that a step cut where the event is located
+    (:meth:`KernelStep.truncate`) is where its function vanishes."""
     dense(node, theta, st)
+    if order_ == 1:
+        acols = np.empty(2, dtype=np.int64)
+        acols[0] = 4 * m + active_row
+        acols[1] = 4 * m + r + active_row
+        buf = np.empty(2)
+        st[1] = on_velocity_limit(
+            edges, coef, ndeg, acols, bound, origin, wlo, whi, st[0], st[1], buf
+        )
     event_values(
         edges,
         coef,
@@ -3104,7 +3116,8 @@ class KernelPiece:
 
     def restep(self, y0: FloatArray, h: float) -> FloatArray:
         """The state one direct Runge–Kutta step of size ``h`` after ``y0`` (onto the
-        followed velocity limit on an order-1 piece): the exact extension's value there."""
+        followed velocity limit on an order-1 piece): the tests' reference for the
+        extension (the solver cuts steps on the extension itself, :meth:`KernelStep.truncate`)."""
         out = np.empty(4)
         rk_restep(*self._rhs_args(), float(y0[0]), float(y0[1]), h, out)
         self._count(_TAB_B.size)

@@ -1058,22 +1058,35 @@ def _net_saturations(
     events: list[tuple[float, float, str, str]], slack: float
 ) -> list[tuple[float, float, str, str]]:
     """``events`` with each run of saturations at one point (``s`` within ``slack``) that
-    chain — each from the limit the one before went to — as its net change, and none where
-    the run comes back to its first limit: two curves that change their active limit at the
-    same point, located on each to round-off, with the envelope passing from one to the
-    other there (``v1 → a4 upper``, ``a4 upper → v1``, ``v1 → a4 upper`` at one s)."""
-    out: list[tuple[float, float, str, str]] = []
+    chain — each from the limit the one before went to — and go back and forth (a limit
+    appears twice in it) as its net change, from its first limit to its last: two curves
+    that change their active limit at the same point, located on each to round-off, with
+    the envelope passing from one to the other there (``v1 → a4 upper``, ``a4 upper → v1``,
+    ``v1 → a4 upper`` at one s).  A run without a repeated limit (``a1 upper → v1 limit``,
+    ``v1 limit → a2 lower``: the limit touched at one point) or that ends where it began
+    (``a1 upper → v1 limit → a1 upper``) is kept as it is."""
+
+    def transition(ev: tuple[float, float, str, str]) -> list[str] | None:
+        parts = ev[3].split(" → ")
+        return parts if ev[2] == "saturation" and len(parts) == 2 else None
+
+    runs: list[list[tuple[float, float, str, str]]] = []
     for ev in events:
-        last = out[-1] if out else None
-        if last is not None and ev[2] == last[2] == "saturation" and abs(ev[1] - last[1]) <= slack:
-            a_from, a_to = last[3].split(" → ")
-            b_from, b_to = ev[3].split(" → ")
-            if a_to == b_from:
-                out.pop()
-                if a_from != b_to:
-                    out.append((last[0], last[1], "saturation", f"{a_from} → {b_to}"))
+        run = runs[-1] if runs else None
+        if run is not None and abs(ev[1] - run[-1][1]) <= slack:
+            a, b = transition(run[-1]), transition(ev)
+            if a is not None and b is not None and a[1] == b[0]:
+                run.append(ev)
                 continue
-        out.append(ev)
+        runs.append([ev])
+    out: list[tuple[float, float, str, str]] = []
+    for run in runs:
+        steps = [tr for tr in map(transition, run) if tr is not None]
+        chain = [steps[0][0], *(tr[1] for tr in steps)] if len(run) > 1 else []
+        if len(chain) > len(set(chain)) and chain[0] != chain[-1]:
+            out.append((run[0][0], run[0][1], "saturation", f"{chain[0]} → {chain[-1]}"))
+        else:
+            out.extend(run)
     return out
 
 

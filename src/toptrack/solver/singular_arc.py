@@ -15,7 +15,7 @@ explicit Runge–Kutta steps grow only geometrically away from it: before this m
 toptrack follows the series instead, as far as
 
 * its truncation allows (the last two of :data:`~toptrack.solver.kernel.ARC_TERMS` terms,
-  ``|x_n| dⁿ ≤ tol·x₀`` with ``tol`` = 1e-3 of the integrator's ``rtol``),
+  ``|x_n| dⁿ ≤ tol·x₀`` with ``tol`` = 1e-3 of the integrator's ``rtol``, at most of 1e-9),
 * it stays on the point's stretch of the interpolants, away from the path's ends, cusps and
   other singular points (at most half-way to them), at most 5 % of the path on either side,
 * and, at 33 Chebyshev–Lobatto points across it, ``X > 0``, the row solves its equation to
@@ -54,7 +54,14 @@ FloatArray = NDArray[np.float64]
 MAX_WIDTH = 0.05
 """The largest half-width of an arc, as a fraction of the path."""
 TOLERANCE = 1e-3
-"""The arc's truncation tolerance, as a fraction of the integrator's ``rtol``."""
+"""The arc's truncation tolerance, as a fraction of the integrator's ``rtol`` (at most
+:data:`RTOL_CAP`)."""
+RTOL_CAP = 1e-9
+"""The largest ``rtol`` the arc's tolerance follows: the arc holds its row at the bound only
+to its equation's residual (checked to 100·tol), so that at rtol 1e-6 the row exceeded its
+bound by up to 1.75e-9 of it on 10 of the 220 sweep problems — past the dense check's
+1e-9 (``verify.VIOLATION_TOLERANCE``), and solved again directly; capped, it stays within
+1e-10 at any rtol (the arcs are then those of rtol 1e-9, a little shorter)."""
 
 
 class SeriesArc:
@@ -212,7 +219,7 @@ def series_arc(
     status = compiled(
         kernel.edges, kernel.coef, kernel.ndeg, m, kernel.r, kernel.lo, kernel.hi,
         kernel.elo, kernel.ehi, k, bound, side, s0, min(left, width), min(right, width),
-        TOLERANCE * max(rtol, 1e-12), x, tau, node, out,
+        TOLERANCE * min(max(rtol, 1e-12), RTOL_CAP), x, tau, node, out,
     )  # fmt: skip
     if status != 0:
         return None
