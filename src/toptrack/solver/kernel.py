@@ -479,12 +479,14 @@ def project_points(
     wlo: float,
     whi: float,
     y: FloatArray,
+    first: int,
 ) -> None:
-    """Every state ``y[:, i]`` (``(2, N)``) of a piece following a velocity limit onto it
-    (:func:`on_velocity_limit`): the continuous extension's values between its anchors too,
-    whose interpolation of ``ṡ = bound / e`` is off it by up to ~1e-9 on long steps."""
+    """Every state ``y[:, i]`` (``(2, N)``, ``i ≥ first``) of a piece following a velocity
+    limit onto it (:func:`on_velocity_limit`): the continuous extension's values between its
+    anchors too, whose interpolation of ``ṡ = bound / e`` is off it by up to ~1e-9 on long
+    steps."""
     buf = np.empty(acols.size)
-    for i in range(y.shape[1]):
+    for i in range(first, y.shape[1]):
         y[1, i] = on_velocity_limit(
             edges, coef, ndeg, acols, bound, origin, wlo, whi, y[0, i], y[1, i], buf
         )
@@ -506,13 +508,8 @@ def project_nodes(
     """On a piece following a velocity limit (``order_ = 1``), every anchor but the first
     (the step's start: a projected end, or where the piece began on the limit — to the
     event's noise allowance) onto the limit (:func:`on_velocity_limit`)."""
-    if order_ != 1:
-        return
-    buf = np.empty(acols.size)
-    for p in range(1, node.shape[1]):
-        node[1, p] = on_velocity_limit(
-            edges, coef, ndeg, acols, bound, origin, wlo, whi, node[0, p], node[1, p], buf
-        )
+    if order_ == 1:
+        project_points(edges, coef, ndeg, acols, bound, origin, wlo, whi, node, 1)
 
 
 @_jit
@@ -3008,7 +3005,7 @@ class KernelStep(Step):
             k = piece.k
             project_points(
                 k.edges, k.coef, k.ndeg, piece.acols, piece.bound, piece.origin, piece.wlo,
-                piece.whi, out,
+                piece.whi, out, 0,
             )  # fmt: skip
         return out[:, 0] if tt.ndim == 0 else out.reshape(2, *tt.shape)
 
