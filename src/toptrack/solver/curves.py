@@ -154,7 +154,7 @@ class PhaseRhs:
         with np.errstate(divide="ignore", invalid="ignore"):
             v = bound / e
         out = np.array(y, dtype=float)
-        ok = np.isfinite(v) & (v >= 0) & (e != 0)
+        ok = np.isfinite(v) & (v >= 0)  # (e = 0: ±inf or NaN)
         out[1] = np.where(ok, v, out[1])
         return out
 
