@@ -119,8 +119,8 @@ class DriveModel:
         """``N² B q̇ + F sign(q̇)`` (N m, joint side); the sign may come from ``sign_of``."""
         v = np.asarray(qd, dtype=float)
         sgn = np.sign(v if sign_of is None else np.asarray(sign_of, dtype=float))
-        out: FloatArray = self.gear_ratio**2 * self.viscous_friction * v
-        out = out + self.coulomb_friction * sgn
+        viscous: FloatArray = self.gear_ratio**2 * self.viscous_friction * v
+        out: FloatArray = viscous + self.coulomb_friction * sgn
         return out
 
     def current(
