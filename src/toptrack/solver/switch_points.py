@@ -604,7 +604,9 @@ class _RootValues:
     def __init__(self, limits: ProjectedLimits, kernel: Any, h: float, cusps: list[float]):
         self.limits, self.kernel, self.h, self.cusps = limits, kernel, h, cusps
         self._mvc: dict[float, tuple[float, float]] = {}
-        self._beside: dict[float, tuple[int, Coefficients]] = {}
+        # (a root's side and its chunk's coefficients with the root's offset in them: its
+        # three points are taken out when it is asked for — most roots are not)
+        self._beside: dict[float, tuple[int, Coefficients, int]] = {}
 
     def _stencil(self, root: float) -> tuple[int, FloatArray]:
         """The side of the derivatives along the path and their points: central
@@ -634,7 +636,7 @@ class _RootValues:
                 continue  # (the compiled evaluation needs every point on the path)
             co = safe_evaluate(self.limits, points)
             for j, (x, (side, _)) in enumerate(zip(ss[i : i + per_call], chunk, strict=True)):
-                self._beside[float(x)] = (side, _rows_at(co, slice(3 * j, 3 * j + 3)))
+                self._beside[float(x)] = (side, co, 3 * j)
 
     def mvc(self, root: float) -> float:
         """The MVC at ``root`` (the lower of its parts, as ``_Profile.value``)."""
@@ -647,8 +649,9 @@ class _RootValues:
         got = self._beside.get(root)
         if got is None:
             side, points = self._stencil(root)
-            got = (side, safe_evaluate(self.limits, points))
-        return got
+            return side, safe_evaluate(self.limits, points)
+        side, co, first = got
+        return side, _rows_at(co, slice(first, first + 3))
 
 
 def _rows_at(co: Coefficients, points: slice) -> Coefficients:
