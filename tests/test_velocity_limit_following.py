@@ -118,8 +118,10 @@ def _transition(text: str) -> tuple[str, str] | None:
 # velocity limits followed by curves that change their active limit at one point, met by
 # others there (each case was wrong once while these changes were made: (3, 4) lost its
 # ``a3 lower → v1 limit``, (4, 15) said ``v1 → a4 upper``, ``a4 upper → v1``,
-# ``v1 → a4 upper`` at one s, (3, 10), (4, 12), (6, 1) undid events where they happened)
-CHAINS = [(3, 4), (4, 15), (2, 1), (3, 10), (4, 12), (6, 1), (6, 23)]
+# ``v1 → a4 upper`` at one s, (3, 10), (4, 12), (6, 1) undid events where they happened;
+# (4, 1) said ``v4 → a2 upper`` twice, then ``a2 upper → v4``, at s = 0.8268 once its
+# switch points' curves were taken in another order: three curves there)
+CHAINS = [(3, 4), (4, 15), (2, 1), (3, 10), (4, 12), (6, 1), (6, 23), (4, 1)]
 
 
 @pytest.mark.parametrize("rtol", [1e-10, 1e-6, 1e-4])
@@ -155,6 +157,20 @@ def test_net_saturations_merge_a_chain_at_one_point() -> None:
     assert net(run, 1e-15) == [(1.0, 0.5, sat, "v1 limit → a4 upper")]
     assert net(run[:2], 1e-15) == run[:2]  # (touched and left: kept)
     assert net(run, 0.0) == run  # (4e-16 apart: not one point at no slack)
+    # (three curves at one point: their changes' times out of order, netted all the same)
+    tie = [
+        (1.0, 0.5, sat, "v4 limit → a2 upper"),
+        (1.0, 0.5 + 4e-16, sat, "v4 limit → a2 upper"),
+        (1.0, 0.5, sat, "a2 upper → v4 limit"),
+    ]
+    assert net(tie, 1e-15) == [(1.0, 0.5, sat, "v4 limit → a2 upper")]
+    assert net(tie[::-1], 1e-15) == [(1.0, 0.5, sat, "v4 limit → a2 upper")]
+    # (a change and, apart from it in the graph, a limit touched twice: kept)
+    loose = [(1.0, 0.5, sat, "a1 upper → v1 limit")] + 2 * [
+        (1.0, 0.5, sat, "a3 lower → v3 limit"),
+        (1.0, 0.5, sat, "v3 limit → a3 lower"),
+    ]
+    assert net(loose, 1e-15) == loose
     through = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (1.0, 0.5, sat, "v1 limit → a2 lower")]
     assert net(through, 1e-15) == through
     apart = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (2.0, 0.6, sat, "v1 limit → a1 upper")]

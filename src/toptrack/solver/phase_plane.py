@@ -360,6 +360,8 @@ def solve_phase_plane(
     extra: np.ndarray | None = None
     result = PhasePlaneResult("failed", "")
     early: list[Curve] = []  # forward curves of singular points and cusps (kept)
+    later: list[Curve] = []  # forward curves of the other switch points (kept)
+    series: list[Curve] = []  # the analytic arcs through singular points (extremal curves)
     for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
         found = find_switch_points(limits, s_start, s_end, extra=extra, cusps=cusps, known=prof)
         singular_s += [p.s for p in found if p.kind == "singular" and p.s not in singular_s]
@@ -393,10 +395,15 @@ def solve_phase_plane(
         # superfluous — the backward curve of a point above a backward curve stays above it
         # (one ODE), and above a forward one too (its slope, s̈ at its minimum, is the
         # smaller where they would meet), where that curve exists; the forward curve
-        # likewise.  Singular points, lowest first: their backward curves against the
-        # backward curves so far, then their forward curves (and bridges) against every
-        # curve so far (cusps are always kept: ṡ may jump there)
-        structural.sort(key=lambda p: (p.kind != "cusp", p.sd))
+        # likewise.  Singular points: their backward curves from right to left, each point
+        # against the backward curves so far (every one from its right: a point above one
+        # is superfluous), then their forward curves (and bridges) from left to right
+        # against every curve so far, the analytic arcs through the points included (they
+        # are the points' extremal curves; cusps are always kept: ṡ may jump there).
+        # (With the points taken lowest first and the other candidates' curves below after
+        # them all, as until 2026-12-22, the 220-problem review sweep took 13 % more steps,
+        # for the same events.)
+        structural.sort(key=lambda p: (p.kind != "cusp", -p.s))
         first_pass = []
         for p in structural:
             if p.kind == "singular" and _above(p, backward, margin, reach):
@@ -406,14 +413,15 @@ def solve_phase_plane(
                 backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point"))
         so_far = CurveSet(backward)  # (one packing of the backward curves for all of these)
         structural = []
-        for p in first_pass:
-            if p.kind == "singular" and _above(p, backward + early, margin, reach):
+        for p in sorted(first_pass, key=lambda p: (p.kind != "cusp", p.s)):
+            if p.kind == "singular" and _above(p, backward + early + series, margin, reach):
                 continue
             structural.append(p)
             (sa, va), (sb, vb) = start_states(p)
             arc = arc_of(p)
             if arc is not None:
                 bridges.append(arc.curve(limits, "singular point"))
+                series.append(bridges[-1])
             elif p.kind == "singular" and va > 0 and vb > 0 and sb > sa:
                 bridges.append(bridge_curve(limits, sa, va, sb, vb, "singular point"))
             elif p.kind == "cusp" and p.side < 0 and va > 0:
@@ -428,28 +436,37 @@ def solve_phase_plane(
                 for x, side in rest_sides
                 if side > 0
             ]
-        # the other candidates likewise (round-off kinks where the MVC is practically
-        # infinite, say)
+        # then the initial state's forward curve, and the other candidates (round-off kinks
+        # where the MVC is practically infinite, say) from left to right, as Bobrow's sweep:
+        # each against every curve so far, its backward curve ending where it meets a
+        # forward one (to its left that forward curve is below it: its slope is the larger
+        # where they meet), its forward curve where it meets a backward one (the backward
+        # curves of the points to its right, taken later, meet it instead, or those points
+        # are above it)
         kept = list(structural)
+        forward = [curve([s_start, sd_start], MAX, "initial state", CurveSet(backward))]
         bound: CurveSet | None = None  # (the curves so far, packed once until one is added)
-        for p in sorted((p for p in new if p.kind not in ("singular", "cusp")), key=lambda p: p.sd):
+        ahead: CurveSet | None = None  # (the forward ones)
+        others = sorted((p for p in new if p.kind not in ("singular", "cusp")), key=_position)
+        for p in others:
             if bound is None:
-                bound = CurveSet([c for c in backward + early if c.steps()])
+                bound = CurveSet(
+                    [c for c in backward + early + forward + later + series if c.steps()]
+                )
             upper = float(bound.velocity_at(p.s)[0])
             if p.sd > upper * (1 + margin):
                 continue
             kept.append(p)
-            backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point"))
+            if ahead is None:
+                ahead = CurveSet([c for c in early + forward + later if c.steps()])
+            backward.append(curve(start_states(p)[0], MIN, f"{p.kind} switch point", ahead))
+            if p.side >= 0:
+                meet = CurveSet(backward)
+                later.append(curve(start_states(p)[1], MAX, f"{p.kind} switch point", meet))
+                ahead = None
             bound = None
-        points = sorted(points + kept, key=lambda p: (p.s, p.side))
-        meet = CurveSet(backward)
-        forward = [curve([s_start, sd_start], MAX, "initial state", meet)]
-        forward += [
-            curve(start_states(p)[1], MAX, f"{p.kind} switch point", meet)
-            for p in points
-            if p.side >= 0 and p.kind not in ("singular", "cusp")
-        ]
-        forward += early
+        points = sorted(points + kept, key=_position)
+        forward += later + early
         # a curve whose integration fails (its right-hand side blows up next to a singular
         # point, say) still bounds the optimum where it exists: only a gap in the envelope
         # makes it matter, and then its reason is reported
@@ -483,6 +500,11 @@ def solve_phase_plane(
         extra = np.linspace(hole[0], hole[1], 401)
     result.status = "failed"
     return result
+
+
+def _position(p: SwitchPoint) -> tuple[float, int]:
+    """The order of switch points along the path (on a knot: its left side first)."""
+    return p.s, p.side
 
 
 def _above(p: SwitchPoint, curves: list[Curve], margin: float = 1e-6, reach: float = 0.0) -> bool:
@@ -1057,14 +1079,19 @@ def _events(limits: ProjectedLimits, arcs: list[Arc]) -> list[tuple[float, float
 def _net_saturations(
     events: list[tuple[float, float, str, str]], slack: float
 ) -> list[tuple[float, float, str, str]]:
-    """``events`` with each run of saturations at one point (``s`` within ``slack``) that
-    chain — each from the limit the one before went to — and go back and forth (a limit
-    appears twice in it) as its net change, from its first limit to its last: two curves
-    that change their active limit at the same point, located on each to round-off, with
-    the envelope passing from one to the other there (``v1 → a4 upper``, ``a4 upper → v1``,
-    ``v1 → a4 upper`` at one s).  A run without a repeated limit (``a1 upper → v1 limit``,
-    ``v1 limit → a2 lower``: the limit touched at one point) or that ends where it began
-    (``a1 upper → v1 limit → a1 upper``) is kept as it is."""
+    """``events`` with each run of saturations at one point (consecutive, ``s`` within
+    ``slack``) that go back and forth between limits as its net change, from the one limit
+    it leaves to the one it reaches: curves that change their active limit at the same point,
+    located on each to round-off, with the envelope passing from one to another there
+    (``v1 → a4 upper``, ``a4 upper → v1``, ``v1 → a4 upper`` at one s; with three curves
+    the times of their changes may also come out of order: ``v4 → a2 upper`` twice, then
+    ``a2 upper → v4``).  The run is netted when its changes, in some order, chain into one
+    sequence of limits (an Euler path of the graph whose edges they are: connected, every
+    limit entered as often as left but the first, left once more, and the last) that
+    repeats a limit and ends elsewhere than it began.  A run without a repeated limit
+    (``a1 upper → v1 limit``, ``v1 limit → a2 lower``: the limit touched at one point), that
+    ends where it began (``a1 upper → v1 limit → a1 upper``) or whose changes do not chain
+    (two limits changing at one point) is kept as it is."""
 
     def transition(ev: tuple[float, float, str, str]) -> list[str] | None:
         parts = ev[3].split(" → ")
@@ -1073,21 +1100,54 @@ def _net_saturations(
     runs: list[list[tuple[float, float, str, str]]] = []
     for ev in events:
         run = runs[-1] if runs else None
-        if run is not None and abs(ev[1] - run[-1][1]) <= slack:
-            a, b = transition(run[-1]), transition(ev)
-            if a is not None and b is not None and a[1] == b[0]:
-                run.append(ev)
-                continue
+        if (
+            run is not None
+            and abs(ev[1] - run[-1][1]) <= slack
+            and transition(run[-1]) is not None
+            and transition(ev) is not None
+        ):
+            run.append(ev)
+            continue
         runs.append([ev])
     out: list[tuple[float, float, str, str]] = []
     for run in runs:
-        steps = [tr for tr in map(transition, run) if tr is not None]
-        chain = [steps[0][0], *(tr[1] for tr in steps)] if len(run) > 1 else []
-        if len(chain) > len(set(chain)) and chain[0] != chain[-1]:
-            out.append((run[0][0], run[0][1], "saturation", f"{chain[0]} → {chain[-1]}"))
+        net = _net_change([tr for tr in map(transition, run) if tr is not None])
+        if len(run) > 1 and net is not None:
+            out.append((run[0][0], run[0][1], "saturation", f"{net[0]} → {net[1]}"))
         else:
             out.extend(run)
     return out
+
+
+def _net_change(edges: list[list[str]]) -> tuple[str, str] | None:
+    """``(first, last)`` of the sequence of limits that the changes ``edges`` (``[from,
+    to]`` each) chain into, in some order, when it repeats a limit and ends elsewhere than
+    it began; ``None`` otherwise (:func:`_net_saturations`)."""
+    balance: dict[str, int] = {}
+    parent: dict[str, str] = {}
+
+    def root(x: str) -> str:
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for a, b in edges:
+        balance[a] = balance.get(a, 0) + 1
+        balance[b] = balance.get(b, 0) - 1
+        parent.setdefault(a, a)
+        parent.setdefault(b, b)
+        parent[root(a)] = root(b)
+    first = [x for x, v in balance.items() if v == 1]
+    last = [x for x, v in balance.items() if v == -1]
+    if (
+        len(first) != 1
+        or len(last) != 1
+        or sum(v != 0 for v in balance.values()) != 2
+        or len({root(x) for x in balance}) != 1
+        or len(edges) + 1 <= len(balance)
+    ):
+        return None
+    return first[0], last[0]
 
 
 def concatenate(results: list[PhasePlaneResult], stops: list[float]) -> PhasePlaneResult:
