@@ -3,7 +3,9 @@
 The comparison principle (Miele; ``solver/phase_plane.py``): an extremal curve bounds the
 optimum from above, and the curves from a point above one of them stay above it where it
 exists — so a singular point above a curve already integrated is not on the optimum, and
-the solver skips its curves and its bridge (lowest points first).
+the solver skips its curves and its bridge (backward curves from right to left).  The
+other kinds of candidates (kinks, transitions, velocity switch points) are not even located
+where the curves so far lie well below the MVC beside them.
 
 Expected values: the same problem solved with every singular point's curves integrated
 (the solver before the pruning, obtained by making the domination test always say "no") —
@@ -90,3 +92,57 @@ def test_a_point_is_dominated_only_strictly_above_a_curve_that_reaches_it() -> N
     assert not at(0.5 * v)
     assert not at(10 * v, hi + 0.01 * (hi - lo))
     assert not phase_plane._above(SwitchPoint(s, 10 * v, "singular"), [])
+
+
+@pytest.mark.parametrize(("robot", "seed"), [("ur5", 0), ("panda", 1), ("panda", 2)])
+def test_other_candidates_far_above_the_curves_are_not_located(
+    robot: str, seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The kinks, transitions and velocity switch points the first search defers
+    (``find_switch_points(deferred=…)``) and the phase plane never locates change nothing:
+    the same problem solved with every candidate located first (the search without
+    ``deferred``, as before 2026-12-22) has the same minimum time, to the last bit on these
+    (the same curves), and the same events; and every candidate that was not located lies
+    above the optimal profile of that run (the lower envelope of its curves) once located,
+    by more than the 1 % the skip allows for."""
+    from toptrack.solver.switch_points import Deferred
+
+    problem = _problem(robot, seed)
+    find = phase_plane.find_switch_points
+    seen: list[Deferred] = []
+    asked: list[Deferred] = []
+
+    def spy(*args: object, **kwargs: object) -> object:
+        out = find(*args, **kwargs)  # type: ignore[arg-type]
+        seen.extend(kwargs.get("deferred") or [])  # type: ignore[arg-type]
+        return out
+
+    locate = Deferred.locate
+    monkeypatch.setattr(phase_plane, "find_switch_points", spy)
+
+    def noted(d: Deferred) -> object:
+        asked.append(d)
+        return locate(d)
+
+    monkeypatch.setattr(Deferred, "locate", noted)
+    lazy = toptrack.solve(problem, verify=False)
+
+    def every(*args: object, deferred: object = None, **kwargs: object) -> object:
+        return find(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(phase_plane, "find_switch_points", every)
+    eager = toptrack.solve(problem, verify=False)
+    assert lazy.status == eager.status == "optimal", (lazy.message, eager.message)
+    assert lazy.duration == eager.duration
+    assert [(e.s, e.kind, e.detail) for e in lazy.events] == [
+        (e.s, e.kind, e.detail) for e in eager.events
+    ]
+    skipped = [d for d in seen if not any(d is x for x in asked)]
+    assert len(skipped) >= 5 and asked  # (the test would not test otherwise)
+    envelope = CurveSet(eager.result.curves)
+    for d in skipped:
+        p = locate(d)
+        if p is None:
+            continue
+        optimum = float(envelope.velocity_at(p.s)[0])
+        assert p.sd > optimum * 1.01, (d.kind, p.s, p.sd, optimum)

@@ -49,11 +49,14 @@ from .curves import (
 from .rows import acceleration_bounds
 from .singular_arc import SeriesArc, series_arc
 from .switch_points import (
+    Deferred,
     SwitchPoint,
     boundary_profile,
+    coincide,
     cusp_blocked,
     find_cusps,
     find_switch_points,
+    rank,
 )
 from .time_law import Segment, TimeLaw
 
@@ -363,7 +366,13 @@ def solve_phase_plane(
     later: list[Curve] = []  # forward curves of the other switch points (kept)
     series: list[Curve] = []  # the analytic arcs through singular points (extremal curves)
     for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
-        found = find_switch_points(limits, s_start, s_end, extra=extra, cusps=cusps, known=prof)
+        # (the first search leaves the other kinds of candidates unlocated: most are far above
+        # the curves of the singular points, and only those that are not are located; the
+        # refinements locate every one, as a candidate skipped wrongly would leave a gap)
+        deferred: list[Deferred] | None = [] if _attempt == 0 else None
+        found = find_switch_points(
+            limits, s_start, s_end, extra=extra, cusps=cusps, known=prof, deferred=deferred
+        )
         singular_s += [p.s for p in found if p.kind == "singular" and p.s not in singular_s]
         new = [
             p
@@ -377,12 +386,13 @@ def solve_phase_plane(
             if p.kind == "singular" or (p.kind == "cusp" and (p.s, p.side) not in rest_sides)
         ]
         # candidates inside a rest's gap are not on the motion (it rests there)
-        new = [
-            p
-            for p in new
-            if p.kind in ("singular", "cusp")
-            or not any(0 < (p.s - x) * side < gaps[(x, side)] for x, side in rest_sides)
-        ]
+
+        def resting(p: SwitchPoint) -> bool:
+            return p.kind not in ("singular", "cusp") and any(
+                0 < (p.s - x) * side < gaps[(x, side)] for x, side in rest_sides
+            )
+
+        new = [p for p in new if not resting(p)]
         if _attempt == 0:  # the flat sides of cusps: from and to rest beside them
             for (x, side), (gap, w) in rests.items():
                 if side < 0:
@@ -447,12 +457,39 @@ def solve_phase_plane(
         forward = [curve([s_start, sd_start], MAX, "initial state", CurveSet(backward))]
         bound: CurveSet | None = None  # (the curves so far, packed once until one is added)
         ahead: CurveSet | None = None  # (the forward ones)
-        others = sorted((p for p in new if p.kind not in ("singular", "cusp")), key=_position)
-        for p in others:
+        # (a deferred candidate is located only where the curves so far do not lie below the
+        # MVC's values beside it by 1 %; one skipped wrongly leaves a gap, which the
+        # refinement fills)
+        others: list[SwitchPoint | Deferred] = [
+            p for p in new if p.kind not in ("singular", "cusp")
+        ]
+        others += deferred or []
+        made: list[SwitchPoint] = []  # (the deferred candidates located)
+        for item in sorted(
+            others, key=lambda x: (x.a, 0) if isinstance(x, Deferred) else _position(x)
+        ):
             if bound is None:
                 bound = CurveSet(
                     [c for c in backward + early + forward + later + series if c.steps()]
                 )
+            if isinstance(item, Deferred):
+                beside = bound.velocity_at(np.array([item.a, item.b]))
+                if np.isfinite(item.low) and item.low > 1.01 * np.max(beside) * (1 + margin):
+                    continue  # (NaN where no curve reaches: not skipped)
+                located = item.locate()
+                if (
+                    located is None
+                    or resting(located)
+                    or any(
+                        coincide(located, q, length) and rank(q) <= rank(located)
+                        for q in found + made
+                    )
+                ):
+                    continue
+                p = located
+                made.append(p)
+            else:
+                p = item
             upper = float(bound.velocity_at(p.s)[0])
             if p.sd > upper * (1 + margin):
                 continue

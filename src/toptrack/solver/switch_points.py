@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ from .curves import compiled_kernel, safe_evaluate
 from .rows import acceleration_bounds, max_velocity, pair_max_velocity
 
 __all__ = [
+    "Deferred",
     "SwitchPoint",
     "boundary_profile",
     "cusp_blocked",
@@ -60,6 +62,39 @@ class SwitchPoint:
     singular arc the motion follows (the other side is regular).  ``0`` otherwise."""
     row: int = -1
     """For a singular point off a knot: the row whose inertia vanishes (else -1)."""
+
+
+@dataclass(frozen=True)
+class Deferred:
+    """A candidate switch point of the other kinds (a kink, a velocity kink, a transition or
+    a velocity switch point) that :func:`find_switch_points` found between the samples
+    ``a < b`` and did not locate: the caller locates it (:meth:`locate`) only where the
+    curves it has so far do not already lie below ``low``, the smaller of the MVC's values
+    at ``a`` and ``b`` — the MVC at such a candidate is near them, a concave corner of it (the
+    smaller of two smooth branches) or a smooth point (ṡ, in the path's units per second)."""
+
+    kind: str
+    a: float
+    b: float
+    low: float
+    _locate: Callable[[], SwitchPoint | None]
+
+    def locate(self) -> SwitchPoint | None:
+        """The candidate as :func:`find_switch_points` makes it without ``deferred`` (``None``
+        where it makes none: the MVC not finite or not positive there, beside a cusp)."""
+        return self._locate()
+
+
+def rank(p: SwitchPoint) -> int:
+    """Which of coinciding candidates is kept: a singular point or a cusp (it carries the
+    crossing slope), then a breakpoint (the lower of the MVC's one-sided values), then the
+    others."""
+    return 0 if p.kind in ("singular", "cusp") else 1 if p.kind == "breakpoint" else 2
+
+
+def coincide(p: SwitchPoint, q: SwitchPoint, length: float) -> bool:
+    """Whether two candidates are one point (to round-off of ``s`` on a path of ``length``)."""
+    return abs(p.s - q.s) <= 1e3 * _EPS * max(abs(p.s), length)
 
 
 @dataclass
@@ -790,10 +825,15 @@ def find_switch_points(
     extra: FloatArray | None = None,
     cusps: list[float] | None = None,
     known: _Profile | None = None,
+    deferred: list[Deferred] | None = None,
 ) -> list[SwitchPoint]:
     """All candidate switch points on ``[s_start, s_end]`` (see the module docstring);
     ``cusps`` from :func:`find_cusps`; ``known``, the MVC already sampled at some of the
-    points (a :func:`boundary_profile`, its ``s`` increasing), is not sampled again."""
+    points (a :func:`boundary_profile`, its ``s`` increasing), is not sampled again.  With
+    a list ``deferred``, the kinks, velocity kinks, transitions and velocity switch points are
+    appended to it unlocated (:class:`Deferred`; their :meth:`Deferred.locate` gives what
+    this would have returned for them but for coinciding with another candidate, see
+    :func:`rank`) instead of being located and returned."""
     length = s_end - s_start
     # each breakpoint enters as its two one-sided neighbours, so that every sampling interval
     # lies on one stretch (the coefficients may jump at a knot, and a value exactly on it
@@ -840,6 +880,30 @@ def find_switch_points(
             if np.isfinite(value) and value > 0:
                 done.append(SwitchPoint(s, value, kind, detail))
         return done
+
+    def beside_cusp(p: SwitchPoint) -> bool:
+        """On a cusp, or inside its bridge (see below)."""
+        return any(p.s == x or abs(p.s - x) < h for x in cusps or [])
+
+    def later(kind: str, i: int, where: Callable[[], float | None], detail: str = "") -> None:
+        """The candidate of ``kind`` between ``grid[i]`` and ``grid[i + 1]``, which
+        ``where()`` locates (``None``: none there): located now, or deferred."""
+
+        def resolve() -> SwitchPoint | None:
+            x = where()
+            if x is None or not s_start < x < s_end:
+                return None
+            value = min(_mvc_values(limits, [x])[x])
+            p = SwitchPoint(x, value, kind, detail)
+            return p if np.isfinite(value) and value > 0 and not beside_cusp(p) else None
+
+        if deferred is None:
+            x = where()
+            if x is not None:
+                add(x, kind, detail)
+            return
+        low = float(min(prof.value[i], prof.value[i + 1]))
+        deferred.append(Deferred(kind, float(grid[i]), float(grid[i + 1]), low, resolve))
 
     acc_binding = prof.mvc_acc < prof.vlc
     # tangent points of the acceleration MVC (within stretches set by one pair of rows)
@@ -941,11 +1005,11 @@ def find_switch_points(
     for i in np.nonzero(kinks | vkinks | transitions)[0]:
         a, b = float(grid[i]), float(grid[i + 1])
         if kinks[i]:
-            add(kink(int(i)), "kink")
+            later("kink", int(i), partial(kink, int(i)))
         if vkinks[i]:
-            add(locate(2, vrow_key, a, b), "velocity kink")
+            later("velocity kink", int(i), partial(locate, 2, vrow_key, a, b))
         if transitions[i]:
-            add(locate(3, binding_key, a, b), "transition")
+            later("transition", int(i), partial(locate, 3, binding_key, a, b))
     # velocity switch points: following the VLC becomes possible again
     vel = ~acc_binding & np.isfinite(prof.vlc)
     if np.any(vel):
@@ -953,9 +1017,10 @@ def find_switch_points(
         with np.errstate(invalid="ignore"):
             rises = (f[:-1] < 0) & (f[1:] >= 0)
         same_vrow = prof.vrow[:-1] == prof.vrow[1:]
-        for i in np.nonzero(vel[:-1] & vel[1:] & same_vrow & rises)[0]:
+
+        def velocity_root(i: int) -> float | None:
             try:
-                root = float(
+                return float(
                     brentq(
                         lambda x: float(_velocity_function(limits, np.array([x]))[0]),
                         grid[i],
@@ -964,8 +1029,10 @@ def find_switch_points(
                     )
                 )
             except ValueError:  # NaN inside
-                continue
-            add(root, "velocity")
+                return None
+
+        for i in np.nonzero(vel[:-1] & vel[1:] & same_vrow & rises)[0]:
+            later("velocity", int(i), partial(velocity_root, int(i)))
     for bp in limits.breakpoints:
         add(float(bp), "breakpoint")
     out += made()
@@ -980,22 +1047,13 @@ def find_switch_points(
     # runs to round-off-sized values) the cusp's halves and bridges make the profile: the
     # MVC's kinks, tangent and velocity points there are round-off (their curves end at once,
     # or chatter between rows for a thousand pieces)
-    out = [
-        p
-        for p in out
-        if p.kind in ("cusp", "singular", "breakpoint")
-        or not any(abs(p.s - x) < h for x in cusps or [])
-    ]
+    out = [p for p in out if p.kind in ("cusp", "singular", "breakpoint") or not beside_cusp(p)]
     out.sort(key=lambda p: (p.s, p.kind not in ("singular", "cusp"), p.side))
-
-    def rank(p: SwitchPoint) -> int:
-        return 0 if p.kind in ("singular", "cusp") else 1 if p.kind == "breakpoint" else 2
-
     unique: list[SwitchPoint] = []
     for p in out:
         if p.kind == "cusp" and unique and unique[-1].kind == "cusp" and p.s == unique[-1].s:
             unique.append(p)  # its other half
-        elif not unique or abs(p.s - unique[-1].s) > 1e3 * _EPS * max(abs(p.s), length):
+        elif not unique or not coincide(p, unique[-1], length):
             unique.append(p)
         elif rank(p) < rank(unique[-1]):
             unique[-1] = p
