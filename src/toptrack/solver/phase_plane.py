@@ -465,16 +465,22 @@ def solve_phase_plane(
         ]
         others += deferred or []
         made: list[SwitchPoint] = []  # (the deferred candidates located)
-        for item in sorted(
-            others, key=lambda x: (x.a, 0) if isinstance(x, Deferred) else _position(x)
-        ):
+        beside: dict[int, float] = {}  # (the curves' largest ṡ at a deferred one's a and b)
+        order = sorted(others, key=lambda x: (x.a, 0) if isinstance(x, Deferred) else _position(x))
+        for n, item in enumerate(order):
             if bound is None:
                 bound = CurveSet(
                     [c for c in backward + early + forward + later + series if c.steps()]
                 )
+                rest = [x for x in order[n:] if isinstance(x, Deferred)]
+                if rest:  # (all those still to come in one call)
+                    both = bound.velocity_at(np.array([y for x in rest for y in (x.a, x.b)]))
+                    beside = dict(
+                        zip(map(id, rest), np.max(both.reshape(-1, 2), axis=1), strict=True)
+                    )
             if isinstance(item, Deferred):
-                beside = bound.velocity_at(np.array([item.a, item.b]))
-                if np.isfinite(item.low) and item.low > 1.01 * np.max(beside) * (1 + margin):
+                top = float(beside[id(item)])
+                if np.isfinite(item.low) and item.low > 1.01 * top * (1 + margin):
                     continue  # (NaN where no curve reaches: not skipped)
                 located = item.locate()
                 if (
