@@ -1072,8 +1072,8 @@ def scan_events(
     """The earliest event on a step's continuous extension (anchors ``node``): θ in
     ``result[4]`` (NaN if none) and its index in ``result[5]`` (-1).  Returns whether any
     event function is within ``margin`` of its largest magnitude on the step above zero,
-    at or below it, or NaN at any anchor (where anchors of the Hermite extension are not to
-    be trusted to decide: :func:`step_scan`)."""
+    at or below it, at an anchor after the start, or NaN at any anchor (where anchors of the
+    Hermite extension are not to be trusted to decide: :func:`step_scan`)."""
     ne = kinds.size
     npt = cheb.size
     g = np.empty((ne, npt))
@@ -1093,7 +1093,11 @@ def scan_events(
         for p in range(npt):
             if math.isfinite(g[e, p]):
                 size = max(size, abs(g[e, p]))
-        for p in range(npt):
+        # (not at the step's start, the one anchor both extensions share: a limit the piece
+        # has just left sits there, near zero, with nothing for the re-steps to decide)
+        if math.isnan(g[e, 0]):
+            suspect = True
+        for p in range(1, npt):
             if not (g[e, p] > margin * size):
                 suspect = True
     st = np.empty(2)
@@ -1156,7 +1160,8 @@ def hermite_nodes(
     ~0.1 of the integrator's error scale ``atol + rtol·|y|`` (``tests/test_kernel.py``) of the
     exact re-steps of :func:`rk_nodes` (which cost 15
     re-steps instead of 3) — which :func:`step_scan` uses instead wherever an event function
-    comes within ``_SUSPECT·rtol`` of its size on the step of zero at an anchor (and
+    comes within ``_SUSPECT·rtol`` of its size on the step of zero at an anchor after the
+    step's start (the anchor both share; and
     :func:`run_steps` where another curve comes as close), so that events and crossings are
     decided and located on those."""
     nh = _HERMITE_THETA.size + 2
