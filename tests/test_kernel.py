@@ -1184,3 +1184,36 @@ def test_a_kink_located_in_one_compiled_call_is_the_python_check_s(
             if few[0] != few[1] and expected == 1:
                 seen["pairs differ, full fails"] += 1
     assert seen[0] and seen[1] and seen["pairs differ, full fails"], seen
+
+
+def test_the_rows_events_are_shared_only_by_limits_of_one_structure() -> None:
+    """The rows' events of a piece are cached across solves by the limits' structure (the
+    numbers of rows and which bounds are finite): limits that differ only in a bound's value
+    share them, limits with another bound infinite do not — each gets the events of its own
+    finite bounds (a hand-made expectation: a row event per finite bound of every row but
+    the active one)."""
+    from types import SimpleNamespace
+
+    from toptrack.solver.curves import Active, _Events
+
+    def limits(lo1: float, hi1: float) -> Any:
+        return SimpleNamespace(
+            m=2,
+            r=1,
+            lo=np.array([-1.0, lo1]),
+            hi=np.array([1.0, hi1]),
+            elo=np.array([-np.inf]),
+            ehi=np.array([2.0]),
+        )
+
+    rhs = SimpleNamespace(active=Active(row=0, side=1, order=2))
+
+    def events(lim: Any) -> list[tuple[str, int, int]]:
+        return [(sp.kind, sp.row, sp.side) for sp in _Events(lim, rhs, 1, 1.0, None, None).specs]
+
+    both = [("row", 1, 1), ("row", 1, -1), ("vrow", 0, 1), ("stall", -1, 0), ("path_end", -1, 0)]
+    assert events(limits(-3.0, 3.0)) == both
+    assert events(limits(-5.0, 4.0)) == both  # (the same structure: shared)
+    assert events(limits(-np.inf, 3.0)) == [both[0], *both[2:]]
+    assert events(limits(-3.0, np.inf)) == both[1:]
+    assert events(limits(-3.0, 3.0)) == both

@@ -518,6 +518,28 @@ def _invert(step: Step, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
     return t, v
 
 
+_CACHE_SIZE = 4096
+"""Entries of the caches keyed by a limits' structure (:func:`_structure`) before they are
+emptied (a process that meets very many structures)."""
+_ROW_EVENTS: dict[tuple[Any, ...], tuple[Any, ...]] = {}
+_KERNEL_EVENTS: dict[tuple[Any, ...], tuple[Any, ...]] = {}
+
+
+def _structure(limits: ProjectedLimits) -> tuple[Any, ...]:
+    """What the rows' events of a piece depend on besides its active row: the numbers of
+    second- and first-order rows and which of their bounds are finite (cached on
+    ``limits``)."""
+    key = limits.__dict__.get("_structure")
+    if key is None:
+        finite = [
+            np.isfinite(np.asarray(x, dtype=float)).tobytes()
+            for x in (limits.lo, limits.hi, limits.elo, limits.ehi)
+        ]
+        key = (limits.m, limits.r, *finite)
+        limits.__dict__["_structure"] = key
+    return key
+
+
 @dataclass(frozen=True)
 class _EventSpec:
     kind: str  # "row", "vrow", "stall", "path_end", "meet", "breakpoint"
@@ -544,12 +566,14 @@ class _Events:
         self.s_limit = s_limit
         self.meet = meet
         active = rhs.active
-        # the rows' events depend on the active row only: made once per limits and row
-        cache = limits.__dict__.setdefault("_row_events", {})
-        key = (active.order, active.row)
-        if key not in cache:
-            cache[key] = self._row_specs(limits, active)
-        row_specs, self.rows, self.sides, self.vrows, self.vsides, self.row_codes = cache[key]
+        # the rows' events depend on the active row and on which bounds are finite only: made
+        # once per such structure and row (shared by every solve with it; read, never written)
+        key = (_structure(limits), active.order, active.row)
+        if key not in _ROW_EVENTS:
+            if len(_ROW_EVENTS) >= _CACHE_SIZE:
+                _ROW_EVENTS.clear()
+            _ROW_EVENTS[key] = self._row_specs(limits, active)
+        row_specs, self.rows, self.sides, self.vrows, self.vsides, self.row_codes = _ROW_EVENTS[key]
         specs = list(row_specs)
         specs.append(_EventSpec("stall"))
         specs.append(_EventSpec("path_end"))
@@ -1084,11 +1108,20 @@ class _KernelStepper(_PieceStepper):
         own = [i for i in range(n_rows, len(ev.specs)) if ev.specs[i].kind != "meet"]
         tail = [ev.specs[i] for i in own]
         active = rhs.active
-        cache = ev.limits.__dict__.setdefault("_kernel_events", {})
+        cache = _KERNEL_EVENTS
         # (the other events' rows and sides are their kinds' fixed defaults, their values
-        # are per piece: the kinds identify them)
-        key = (active.order, active.row, tuple(own), tuple(sp.kind for sp in tail))
+        # are per piece: the kinds identify them; shared by every solve whose limits have the
+        # same structure, as the rows' events)
+        key = (
+            _structure(ev.limits),
+            active.order,
+            active.row,
+            tuple(own),
+            tuple(sp.kind for sp in tail),
+        )
         if key not in cache:
+            if len(cache) >= _CACHE_SIZE:
+                cache.clear()
             codes = {
                 "row": KIND_ROW,
                 "vrow": KIND_VROW,
