@@ -171,6 +171,20 @@ def test_net_saturations_merge_a_chain_at_one_point() -> None:
         (1.0, 0.5, sat, "v3 limit → a3 lower"),
     ]
     assert net(loose, 1e-15) == loose
+    # (a change of other limits at the point neither blocks a back and forth's netting nor
+    # is merged into it; one that chains with it is: a1 → v1 → a4 → v1 → a4 is a1 → a4)
+    other = (1.0, 0.5, sat, "a1 upper → a2 lower")
+    beside = [run[0], other, *run[1:]]
+    assert net(beside, 1e-15) == [run[0], other]
+    separate = [
+        (1.0, 0.5, sat, "a1 upper → v1 limit"),
+        (1.0, 0.5, sat, "a3 lower → v3 limit"),
+        (1.0, 0.5, sat, "v3 limit → a3 lower"),
+        (1.0, 0.5, sat, "a3 lower → v3 limit"),
+    ]
+    assert net(separate, 1e-15) == separate[:2]
+    joined = [(1.0, 0.5, sat, "a1 upper → v1 limit"), *run]
+    assert net(joined, 1e-15) == [(1.0, 0.5, sat, "a1 upper → a4 upper")]
     through = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (1.0, 0.5, sat, "v1 limit → a2 lower")]
     assert net(through, 1e-15) == through
     apart = [(1.0, 0.5, sat, "a1 upper → v1 limit"), (2.0, 0.6, sat, "v1 limit → a1 upper")]

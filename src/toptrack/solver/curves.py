@@ -569,11 +569,12 @@ class _Events:
         # the rows' events depend on the active row and on which bounds are finite only: made
         # once per such structure and row (shared by every solve with it; read, never written)
         key = (_structure(limits), active.order, active.row)
-        if key not in _ROW_EVENTS:
+        made = _ROW_EVENTS.get(key)
+        if made is None:
             if len(_ROW_EVENTS) >= _CACHE_SIZE:
                 _ROW_EVENTS.clear()
-            _ROW_EVENTS[key] = self._row_specs(limits, active)
-        row_specs, self.rows, self.sides, self.vrows, self.vsides, self.row_codes = _ROW_EVENTS[key]
+            made = _ROW_EVENTS[key] = self._row_specs(limits, active)
+        row_specs, self.rows, self.sides, self.vrows, self.vsides, self.row_codes = made
         specs = list(row_specs)
         specs.append(_EventSpec("stall"))
         specs.append(_EventSpec("path_end"))
@@ -1119,7 +1120,8 @@ class _KernelStepper(_PieceStepper):
             tuple(own),
             tuple(sp.kind for sp in tail),
         )
-        if key not in cache:
+        arrays = cache.get(key)
+        if arrays is None:
             if len(cache) >= _CACHE_SIZE:
                 cache.clear()
             codes = {
@@ -1129,7 +1131,7 @@ class _KernelStepper(_PieceStepper):
                 "path_end": KIND_PATH_END,
                 "breakpoint": KIND_BREAKPOINT,
             }
-            cache[key] = (
+            arrays = cache[key] = (
                 np.concatenate([np.arange(n_rows, dtype=np.int64), np.array(own, dtype=np.int64)]),
                 np.concatenate(
                     [
@@ -1142,7 +1144,7 @@ class _KernelStepper(_PieceStepper):
             )
         # (shared by every piece with these events: read, never written — not made read-only,
         # which numba would compile its kernels again for)
-        self.index, kinds, rows, sides = cache[key]
+        self.index, kinds, rows, sides = arrays
         values = np.full(n_rows + len(tail), math.nan)
         values[n_rows:] = [sp.value for sp in tail]
         self.rhs = rhs

@@ -364,6 +364,7 @@ def solve_phase_plane(
     result = PhasePlaneResult("failed", "")
     early: list[Curve] = []  # forward curves of singular points and cusps (kept)
     later: list[Curve] = []  # forward curves of the other switch points (kept)
+    starts: list[Curve] = []  # the initial state's forward curves, one per attempt (kept)
     series: list[Curve] = []  # the analytic arcs through singular points (extremal curves)
     for _attempt in range(3):  # refine the switch-point search where the envelope has a gap
         # (the first search leaves the other kinds of candidates unlocated: most are far above
@@ -454,7 +455,10 @@ def solve_phase_plane(
         # curves of the points to its right, taken later, meet it instead, or those points
         # are above it)
         kept = list(structural)
-        forward = [curve([s_start, sd_start], MAX, "initial state", CurveSet(backward))]
+        # (a refinement's own one added: the curves that stopped on the earlier ones keep
+        # them, where the new one may stop earlier, at a new point's backward curve)
+        starts.append(curve([s_start, sd_start], MAX, "initial state", CurveSet(backward)))
+        forward = list(starts)
         bound: CurveSet | None = None  # (the curves so far, packed once until one is added)
         ahead: CurveSet | None = None  # (the forward ones)
         # (a deferred candidate is located only where the curves so far do not lie below the
@@ -1128,13 +1132,14 @@ def _net_saturations(
     located on each to round-off, with the envelope passing from one to another there
     (``v1 → a4 upper``, ``a4 upper → v1``, ``v1 → a4 upper`` at one s; with three curves
     the times of their changes may also come out of order: ``v4 → a2 upper`` twice, then
-    ``a2 upper → v4``).  The run is netted when its changes, in some order, chain into one
+    ``a2 upper → v4``).  Each group of the run's changes connected through the limits they
+    share is netted, at its first change, when its changes, in some order, chain into one
     sequence of limits (an Euler path of the graph whose edges they are: connected, every
     limit entered as often as left but the first, left once more, and the last) that
-    repeats a limit and ends elsewhere than it began.  A run without a repeated limit
+    repeats a limit and ends elsewhere than it began.  A group without a repeated limit
     (``a1 upper → v1 limit``, ``v1 limit → a2 lower``: the limit touched at one point), that
     ends where it began (``a1 upper → v1 limit → a1 upper``) or whose changes do not chain
-    (two limits changing at one point) is kept as it is."""
+    is kept as it is, and so are changes of other limits at the same point."""
 
     def transition(ev: tuple[float, float, str, str]) -> list[str] | None:
         parts = ev[3].split(" → ")
@@ -1154,12 +1159,43 @@ def _net_saturations(
         runs.append([ev])
     out: list[tuple[float, float, str, str]] = []
     for run in runs:
-        net = _net_change([tr for tr in map(transition, run) if tr is not None])
-        if len(run) > 1 and net is not None:
-            out.append((run[0][0], run[0][1], "saturation", f"{net[0]} → {net[1]}"))
-        else:
+        if len(run) == 1:
             out.extend(run)
+            continue
+        # (each group of changes that share limits on its own: a change of other limits at
+        # the same point neither blocks nor joins its netting)
+        edges = [tr for tr in map(transition, run) if tr is not None]
+        group = _groups(edges)
+        nets = {
+            g: _net_change([e for e, h in zip(edges, group, strict=True) if h == g])
+            for g in set(group)
+        }
+        first = {g: group.index(g) for g in nets}
+        for i, (ev, g) in enumerate(zip(run, group, strict=True)):
+            net = nets[g] if group.count(g) > 1 else None
+            if net is None:
+                out.append(ev)
+            elif i == first[g]:
+                out.append((ev[0], ev[1], "saturation", f"{net[0]} → {net[1]}"))
     return out
+
+
+def _groups(edges: list[list[str]]) -> list[int]:
+    """For each change ``[from, to]`` of ``edges``, a label shared by the changes connected to
+    it through the limits they share (the connected components of their graph)."""
+    parent: dict[str, str] = {}
+
+    def root(x: str) -> str:
+        while parent[x] != x:
+            x = parent[x]
+        return x
+
+    for a, b in edges:
+        parent.setdefault(a, a)
+        parent.setdefault(b, b)
+        parent[root(a)] = root(b)
+    roots: dict[str, int] = {}
+    return [roots.setdefault(root(a), len(roots)) for a, _ in edges]
 
 
 def _net_change(edges: list[list[str]]) -> tuple[str, str] | None:

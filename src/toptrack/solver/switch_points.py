@@ -902,7 +902,8 @@ def find_switch_points(
             if x is not None:
                 add(x, kind, detail)
             return
-        low = float(min(prof.value[i], prof.value[i + 1]))
+        ends = prof.value[i : i + 2]
+        low = math.nan if np.any(np.isnan(ends)) else float(np.min(ends))  # (NaN: located)
         deferred.append(Deferred(kind, float(grid[i]), float(grid[i + 1]), low, resolve))
 
     acc_binding = prof.mvc_acc < prof.vlc
