@@ -1203,26 +1203,16 @@ def _net_change(edges: list[list[str]]) -> tuple[str, str] | None:
     to]`` each) chain into, in some order, when it repeats a limit and ends elsewhere than
     it began; ``None`` otherwise (:func:`_net_saturations`)."""
     balance: dict[str, int] = {}
-    parent: dict[str, str] = {}
-
-    def root(x: str) -> str:
-        while parent[x] != x:
-            x = parent[x]
-        return x
-
     for a, b in edges:
         balance[a] = balance.get(a, 0) + 1
         balance[b] = balance.get(b, 0) - 1
-        parent.setdefault(a, a)
-        parent.setdefault(b, b)
-        parent[root(a)] = root(b)
     first = [x for x, v in balance.items() if v == 1]
     last = [x for x, v in balance.items() if v == -1]
     if (
         len(first) != 1
         or len(last) != 1
         or sum(v != 0 for v in balance.values()) != 2
-        or len({root(x) for x in balance}) != 1
+        or len(set(_groups(edges))) != 1
         or len(edges) + 1 <= len(balance)
     ):
         return None
