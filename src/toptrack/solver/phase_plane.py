@@ -1169,13 +1169,15 @@ def _net_saturations(
         nets = {
             g: _net_change([e for e, h in zip(edges, group, strict=True) if h == g])
             for g in set(group)
+            if group.count(g) > 1
         }
-        first = {g: group.index(g) for g in nets}
-        for i, (ev, g) in enumerate(zip(run, group, strict=True)):
-            net = nets[g] if group.count(g) > 1 else None
+        done: set[int] = set()  # (the groups whose net change is out)
+        for ev, g in zip(run, group, strict=True):
+            net = nets.get(g)
             if net is None:
                 out.append(ev)
-            elif i == first[g]:
+            elif g not in done:
+                done.add(g)
                 out.append((ev[0], ev[1], "saturation", f"{net[0]} → {net[1]}"))
     return out
 
