@@ -11,7 +11,7 @@ import pytest
 from scipy.optimize import brentq as scipy_brentq
 from scipy.optimize import minimize_scalar
 
-from toptrack.integrate.scalar import brentq, minimize_bounded
+from toptrack.integrate.scalar import brentq, brentq_or_bisect, minimize_bounded
 
 ROOTS = [
     # (f, a, b, exact root)
@@ -46,6 +46,27 @@ def test_brentq_errors() -> None:
         brentq(lambda x: 1e-170, 0.0, 1.0)
     with pytest.raises(RuntimeError, match="converge"):
         brentq(lambda x: x - 1e-3, -1.0, 1.0, xtol=1e-300, maxiter=2)
+
+
+def test_brentq_or_bisect_finds_a_root_of_even_order() -> None:
+    """3 (x − c)|x − c| (the inertia of test_approximation's |s − 0.37|³ path) on the bracket
+    the switch-point search once gave it: Brent's 100 iterations crawl (a RuntimeError, as
+    scipy's brentq there), the fallback bisects to the tolerance; the root is c itself."""
+    c, a, b, xtol = 0.37, 0.369140625, 0.3701171875, 8.881784197001252e-16
+
+    def f(x: float) -> float:
+        return 3 * (x - c) * abs(x - c)
+
+    with pytest.raises(RuntimeError, match="converge"):
+        scipy_brentq(f, a, b, xtol=xtol)
+    with pytest.raises(RuntimeError, match="converge"):
+        brentq(f, a, b, xtol=xtol)
+    assert abs(brentq_or_bisect(f, a, b, xtol=xtol) - c) <= xtol + 4 * 2.2e-16 * c
+    assert brentq_or_bisect(lambda x: x - 0.25, 0.0, 1.0, xtol=1e-14) == brentq(
+        lambda x: x - 0.25, 0.0, 1.0, xtol=1e-14
+    )
+    with pytest.raises(ValueError, match="different signs"):
+        brentq_or_bisect(lambda x: x * x + 1.0, -1.0, 1.0, xtol=1e-12)
 
 
 MINIMA = [

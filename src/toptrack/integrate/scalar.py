@@ -19,7 +19,14 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["BRENT_WORK", "brent_advance", "brent_work", "brentq", "minimize_bounded"]
+__all__ = [
+    "BRENT_WORK",
+    "brent_advance",
+    "brent_work",
+    "brentq",
+    "brentq_or_bisect",
+    "minimize_bounded",
+]
 
 _EPS = 2.220446049250313e-16
 
@@ -128,6 +135,35 @@ def brentq(
             raise ValueError(f"f({w[1]!r}) is NaN: Brent's method cannot continue")
         w[4] = value
     raise RuntimeError(f"Brent's method did not converge in {maxiter} iterations")
+
+
+def brentq_or_bisect(
+    f: Callable[[float], float], a: float, b: float, xtol: float, rtol: float = 4 * _EPS
+) -> float:
+    """:func:`brentq`, and where its 100 iterations do not converge, bisection of ``[a, b]``
+    to the same tolerance (``ValueError`` as :func:`brentq`'s).  Brent's interpolation steps
+    crawl towards a root of even order with a sign change (``(s − c)·|s − c|``: the inertia
+    of a row through a cusp of ``q‴``), and its guarantee is only of ~(log₂ (b − a)/xtol)²
+    iterations; bisection needs log₂ of it."""
+    try:
+        return brentq(f, a, b, xtol=xtol, rtol=rtol)
+    except RuntimeError:
+        pass
+    fa = float(f(a))
+    for _ in range(2000):
+        mid = 0.5 * (a + b)
+        if b - a <= xtol + rtol * abs(mid) or mid in (a, b):
+            return mid
+        fm = float(f(mid))
+        if math.isnan(fm):
+            raise ValueError(f"f({mid!r}) is NaN: bisection cannot continue")
+        if fm == 0.0:
+            return mid
+        if (fm < 0.0) == (fa < 0.0):
+            a, fa = mid, fm
+        else:
+            b = mid
+    return 0.5 * (a + b)
 
 
 def minimize_bounded(
