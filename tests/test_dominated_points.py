@@ -104,8 +104,9 @@ def test_other_candidates_far_above_the_curves_are_not_located(
     ``deferred``, as before 2026-12-22) has the same minimum time, to the last bit on these
     (the same curves), and the same events; and every candidate that was not located lies
     above the optimal profile of that run (the lower envelope of its curves) once located,
-    by more than the 1 % the skip allows for."""
-    from toptrack.solver.switch_points import Deferred
+    by more than the 1 % the skip allows for (but for one on a switch point that outranks it,
+    which the phase plane would drop once located: a kink on a singular point)."""
+    from toptrack.solver.switch_points import Deferred, coincide, rank
 
     problem = _problem(robot, seed)
     find = phase_plane.find_switch_points
@@ -140,9 +141,14 @@ def test_other_candidates_far_above_the_curves_are_not_located(
     skipped = [d for d in seen if not any(d is x for x in asked)]
     assert len(skipped) >= 5 and asked  # (the test would not test otherwise)
     envelope = CurveSet(eager.result.curves)
+    length = float(problem.path.s_end - problem.path.s_start)
     for d in skipped:
         p = locate(d)
-        if p is None:
+        # (one that coincides with a switch point of the eager run ranked before it would
+        # be dropped once located, as the phase plane drops it: a kink on a singular point)
+        if p is None or any(
+            coincide(p, q, length) and rank(q) <= rank(p) for q in eager.result.switch_points
+        ):
             continue
         optimum = float(envelope.velocity_at(p.s)[0])
         assert p.sd > optimum * 1.01, (d.kind, p.s, p.sd, optimum)

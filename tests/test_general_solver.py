@@ -123,6 +123,49 @@ def test_maximum_velocity_curve_reaching_zero_is_located() -> None:
     assert "maximum velocity curve reaches zero" in sol.message and sol.limit == "Q2"
 
 
+@pytest.mark.parametrize("approximate", [True, False])
+def test_a_narrow_well_where_no_motion_passes_is_found(approximate: bool) -> None:
+    """A gravity well 2.4e-3 of the path wide (|Q2| = 4 e^(−(x − c)²/w²) > 1 for
+    |x − c| < w √(ln 4), whatever the motion: y ≡ 0), between two points of a uniform sampling
+    of 250 intervals (0.500 and 0.504): the search samples each stretch of the interpolants
+    at twice their coefficients (the fit splits the path around the well and takes 256 there),
+    so it sees the MVC vanish; the direct evaluation samples 1,000 intervals.  With 250 uniform
+    intervals (a trial of 2026-12-22) the curves stepped over it and the result was "optimal"
+    with |Q2| = 4 at x = c.  Expected location: the closed form c − w √(ln 4)."""
+    g, cap, w, c = 4.0, 1.0, 1e-3, 0.5024
+    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]], f"{g}*y*exp(-(x - {c})**2/{w}**2)")
+    path = ImplicitPath(SymbolicEquations(["x", "y"], ["y"], "x"), [0.0, 0.0], [1.0, 0.0])
+    problem = toptrack.Problem(system, path, [ForceLimit([5.0, cap])])
+    sol = toptrack.solve(problem, approximate=approximate)
+    assert sol.status == "infeasible", sol.message
+    assert sol.location == pytest.approx(c - w * math.sqrt(math.log(g / cap)), abs=1e-12)
+    assert "maximum velocity curve reaches zero" in sol.message and sol.limit == "Q2"
+
+
+def test_a_zero_of_the_mvc_inside_a_gap_is_found_by_the_gaps_sampling(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Where the first search's sampling misses a well where no motion passes (here forced:
+    samples at 0, 0.3, 0.8 and 1 only, the well |x − 0.55| < 0.05 √(ln 4) between them), the
+    extremal curves stop at its sides, and the gap between them is sampled again (400
+    intervals): there the MVC vanishes, and the answer is that, not a failure ("no extremal
+    curve covers …", as before 2026-12-22).  Expected location: c − w √(ln 4)."""
+    from toptrack.solver import phase_plane, switch_points
+
+    def coarse(limits: object, a: float, b: float) -> np.ndarray:
+        return np.array([a, 0.3, 0.8, b])
+
+    monkeypatch.setattr(phase_plane, "sampling", coarse)
+    monkeypatch.setattr(switch_points, "sampling", coarse)
+    g, cap, w, c = 4.0, 1.0, 5e-2, 0.55
+    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]], f"{g}*y*exp(-(x - {c})**2/{w}**2)")
+    path = ImplicitPath(SymbolicEquations(["x", "y"], ["y"], "x"), [0.0, 0.0], [1.0, 0.0])
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit([5.0, cap])]))
+    assert sol.status == "infeasible", sol.message
+    assert sol.location == pytest.approx(c - w * math.sqrt(math.log(g / cap)), abs=1e-12)
+    assert "maximum velocity curve reaches zero" in sol.message and sol.limit == "Q2"
+
+
 def _spline_problem() -> toptrack.Problem:
     import sys
 

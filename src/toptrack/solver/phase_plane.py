@@ -32,6 +32,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..integrate.scalar import brentq
 from ..limits.base import ProjectedLimits
@@ -57,11 +58,13 @@ from .switch_points import (
     find_cusps,
     find_switch_points,
     rank,
+    sampling,
 )
 from .time_law import Segment, TimeLaw
 
 __all__ = ["Arc", "PhasePlaneResult", "solve_phase_plane"]
 
+FloatArray = NDArray[np.float64]
 _EPS = float(np.finfo(float).eps)
 
 
@@ -238,37 +241,20 @@ def solve_phase_plane(
                 location=x,
                 limit=blocked,
             )
+
     # the MVC reaching zero makes the path impassable (a cusp itself is judged above: there
     # the joints rest and ṡ may take any admissible value, 0 excluded or not)
-    grid = np.linspace(s_start, s_end, 1001)
-    near = np.zeros(grid.shape, dtype=bool)
-    for x in cusps:
-        near |= np.abs(grid - x) <= 1e-9 * length
-    grid = grid[~near]
+    def off_cusps(x: FloatArray) -> FloatArray:
+        near = np.zeros(x.shape, dtype=bool)
+        for c in cusps:
+            near |= np.abs(x - c) <= 1e-9 * length
+        return x[~near]
+
+    grid = off_cusps(sampling(limits, s_start, s_end))
     prof = boundary_profile(limits, grid)
-    zero = np.nonzero(~(prof.value > 0))[0]
-    if zero.size:
-        k = int(zero[0])
-        s_z = float(grid[k])
-        if k > 0:  # the first point where it vanishes, by bisection
-            lo, hi = float(grid[k - 1]), s_z
-            for _ in range(100):
-                mid = 0.5 * (lo + hi)
-                if mid in (lo, hi):
-                    break
-                if boundary_profile(limits, np.array([mid])).value[0] > 0:
-                    lo = mid
-                else:
-                    hi = mid
-            s_z = hi
-        name = _boundary_name(limits, s_z)
-        return PhasePlaneResult(
-            "infeasible",
-            f"the maximum velocity curve reaches zero at {at(s_z)}: no admissible "
-            f"motion passes there (limited by {name})",
-            location=s_z,
-            limit=name,
-        )
+    stop = _mvc_zero(limits, grid, prof.value, at)
+    if stop is not None:
+        return stop
 
     delta = 1e-6 * length  # half-width of the bridge through a singular point
     # a point above an extremal curve by more than the curves' error is not on the optimum
@@ -371,6 +357,11 @@ def solve_phase_plane(
         # the curves of the singular points, and only those that are not are located; the
         # refinements locate every one, as a candidate skipped wrongly would leave a gap)
         deferred: list[Deferred] | None = [] if _attempt == 0 else None
+        if extra is not None:  # (the gap's own sampling: the MVC may vanish inside it)
+            inner = off_cusps(extra)
+            stop = _mvc_zero(limits, inner, boundary_profile(limits, inner).value, at)
+            if stop is not None:
+                return stop
         found = find_switch_points(
             limits, s_start, s_end, extra=extra, cusps=cusps, known=prof, deferred=deferred
         )
@@ -547,6 +538,38 @@ def solve_phase_plane(
         extra = np.linspace(hole[0], hole[1], 401)
     result.status = "failed"
     return result
+
+
+def _mvc_zero(
+    limits: ProjectedLimits, grid: FloatArray, value: FloatArray, at: Callable[[float], str]
+) -> PhasePlaneResult | None:
+    """The infeasible result where the MVC ``value`` sampled at ``grid`` (increasing, no cusp
+    on it) is not positive — at its first such point, located by bisection from the sample
+    before — or ``None``."""
+    zero = np.nonzero(~(value > 0))[0]
+    if not zero.size:
+        return None
+    k = int(zero[0])
+    s_z = float(grid[k])
+    if k > 0:  # the first point where it vanishes, by bisection
+        lo, hi = float(grid[k - 1]), s_z
+        for _ in range(100):
+            mid = 0.5 * (lo + hi)
+            if mid in (lo, hi):
+                break
+            if boundary_profile(limits, np.array([mid])).value[0] > 0:
+                lo = mid
+            else:
+                hi = mid
+        s_z = hi
+    name = _boundary_name(limits, s_z)
+    return PhasePlaneResult(
+        "infeasible",
+        f"the maximum velocity curve reaches zero at {at(s_z)}: no admissible "
+        f"motion passes there (limited by {name})",
+        location=s_z,
+        limit=name,
+    )
 
 
 def _position(p: SwitchPoint) -> tuple[float, int]:

@@ -29,23 +29,69 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..integrate.scalar import brentq
+from ..integrate.scalar import brentq_or_bisect
 from ..limits.approximation import _COMPILED_POINTS
 from ..limits.base import Coefficients, ProjectedLimits
 from .curves import compiled_kernel, safe_evaluate
 from .rows import acceleration_bounds, max_velocity, pair_max_velocity
 
 __all__ = [
+    "SAMPLES",
     "Deferred",
     "SwitchPoint",
     "boundary_profile",
     "cusp_blocked",
     "find_cusps",
     "find_switch_points",
+    "sampling",
 ]
 
 FloatArray = NDArray[np.float64]
 _EPS = float(np.finfo(float).eps)
+
+SAMPLES = 250
+"""Sampling intervals per path length, at least, in the search for candidates (and cusps,
+and the MVC's zeros; :func:`sampling`)."""
+
+_EXACT_SAMPLES = 1000
+"""Sampling intervals per path length where the rows are evaluated directly (no interpolant
+tells how finely they vary)."""
+
+
+def sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArray:
+    """The points of ``[s_start, s_end]`` on which candidates are sought: a feature is found
+    where a sign or a key changes between two of them, then located to round-off.
+
+    On each stretch of the solver's Chebyshev interpolants
+    (:class:`toptrack.limits.approximation.ChebyshevLimits`), uniformly spaced, twice as many
+    intervals as the interpolant has coefficients (it resolves the rows with that many
+    Chebyshev points, spaced up to π/2 times the stretch over that number: a narrow bump of a
+    row — a hard stop, a gravity well — makes the fit split the stretch and take more) and
+    at least :data:`SAMPLES` per path length; where the rows are evaluated directly,
+    :data:`_EXACT_SAMPLES` per path length.  Two changes inside one interval are not seen;
+    the envelope then has a gap, and the phase plane samples the gap again on 400 points of
+    its own (:func:`toptrack.solver.phase_plane.solve_phase_plane`).  (Until 2026-12-22:
+    1,000 uniform intervals everywhere, which missed a gravity well 2e-3 of the path wide
+    where no motion can pass, reported optimal; the 220-problem review sweep found the same
+    events, statuses and retries at 100 uniform intervals as at 1,000.)"""
+    length = s_end - s_start
+    stretches = getattr(limits, "stretches", None)
+    if not stretches or not length > 0:
+        return np.linspace(s_start, s_end, _EXACT_SAMPLES + 1)
+    parts = []
+    for st in stretches:
+        lo, hi = max(float(st.lo), s_start), min(float(st.hi), s_end)
+        if not hi > lo:
+            continue
+        if st.coef is None:
+            count = math.ceil(_EXACT_SAMPLES * (hi - lo) / length)
+        else:
+            count = max(math.ceil(SAMPLES * (hi - lo) / length), 2 * st.coef.shape[0])
+        parts.append(np.linspace(lo, hi, count + 1))
+    if not parts:
+        return np.linspace(s_start, s_end, _EXACT_SAMPLES + 1)
+    grid = np.unique(np.concatenate([[s_start, s_end], *parts]))
+    return grid[(grid >= s_start) & (grid <= s_end)]
 
 
 @dataclass(frozen=True)
@@ -290,7 +336,7 @@ def _root(fn: Callable[[float], float], a: float, b: float, xtol: float) -> floa
     fa, fb = fn(a), fn(b)
     if fa == 0 or fb == 0 or (fa > 0) == (fb > 0) or math.isnan(fa) or math.isnan(fb):
         return a if abs(fa) <= abs(fb) or math.isnan(fb) else b
-    return float(brentq(fn, a, b, xtol=xtol))
+    return float(brentq_or_bisect(fn, a, b, xtol=xtol))
 
 
 def _column_root(
@@ -541,7 +587,7 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     found on a sampling that includes the breakpoints and refined by Brent's method."""
 
     length = s_end - s_start
-    grid = np.unique(np.concatenate([np.linspace(s_start, s_end, 1001), limits.breakpoints]))
+    grid = np.unique(np.concatenate([sampling(limits, s_start, s_end), limits.breakpoints]))
     grid = grid[(grid >= s_start) & (grid <= s_end)]
     direct: Callable[[FloatArray], FloatArray] = lambda x: limits.path.evaluate(x)[1]  # noqa: E731
     # the solver's interpolants of q′ where it has them (exact to round-off; an implicit path
@@ -821,7 +867,6 @@ def find_switch_points(
     s_start: float,
     s_end: float,
     *,
-    samples: int = 1000,
     extra: FloatArray | None = None,
     cusps: list[float] | None = None,
     known: _Profile | None = None,
@@ -842,7 +887,7 @@ def find_switch_points(
     grid = np.unique(
         np.concatenate(
             [
-                np.linspace(s_start, s_end, samples + 1),
+                sampling(limits, s_start, s_end),
                 np.nextafter(bps, -np.inf),
                 np.nextafter(bps, np.inf),
                 np.zeros(0) if extra is None else extra,
@@ -924,7 +969,7 @@ def find_switch_points(
     for i in np.nonzero(both_acc & same_pair & falls)[0]:
         try:
             root = float(
-                brentq(
+                brentq_or_bisect(
                     lambda x: float(_tangent_function(limits, np.array([x]), h)[0]),
                     grid[i],
                     grid[i + 1],
@@ -1022,7 +1067,7 @@ def find_switch_points(
         def velocity_root(i: int) -> float | None:
             try:
                 return float(
-                    brentq(
+                    brentq_or_bisect(
                         lambda x: float(_velocity_function(limits, np.array([x]))[0]),
                         grid[i],
                         grid[i + 1],
