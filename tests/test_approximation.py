@@ -87,6 +87,34 @@ def test_an_implicit_cartesian_path_is_interpolated_too() -> None:
     assert _compare(exact, approx, s) <= 1e-12
 
 
+def test_a_stretch_whose_dynamics_fail_is_evaluated_directly_and_the_others_fitted(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The first samples of every stretch are taken in one evaluation of the dynamics; where
+    that raises (here: any point in (1/3, 2/3), the second knot interval), each stretch is sampled
+    on its own, so only the failing one is left to the direct evaluation, and the others'
+    interpolants are those of the unbatched fit (bitwise: the dynamics treat each point
+    alone).  Expected values: the same fit with the exact evaluation never failing."""
+    exact = _problem().projected_limits()
+    good = ChebyshevLimits(exact)
+    real = type(exact).evaluate_with_tangent
+
+    def flaky(self: object, s: np.ndarray) -> object:
+        if np.any((s > 1 / 3) & (s < 2 / 3)):
+            raise FloatingPointError("no dynamics here")
+        return real(self, s)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(type(exact), "evaluate_with_tangent", flaky)
+    approx = ChebyshevLimits(exact)
+    inside = [1 / 3 <= st.lo and st.hi <= 2 / 3 for st in approx.stretches]
+    assert any(inside) and not all(inside)
+    assert [st.coef is None for st in approx.stretches] == inside
+    for st, ref in zip(approx.stretches, good.stretches, strict=True):
+        assert (st.lo, st.hi) == (ref.lo, ref.hi)
+        if st.coef is not None:
+            assert ref.coef is not None and np.array_equal(st.coef, ref.coef)
+
+
 def test_a_stretch_that_does_not_converge_is_evaluated_directly() -> None:
     """q = |s − 0.37|³ has a jump in q‴ at 0.37 that no breakpoint announces: Chebyshev
     converges only algebraically there, so after its bisections the stretch holding 0.37 is

@@ -128,7 +128,7 @@ class ChebyshevLimits(ProjectedLimits):
         # (the sizes over the path from the first samples of every stretch, which the fits
         # start from: no separate probe of the path)
         spans = list(itertools.pairwise(float(x) for x in edges))
-        first = [self._sample(lo, hi, _FIRST) for lo, hi in spans]
+        first = self._sample_all(spans, _FIRST)
         finite = [np.max(np.abs(v), axis=0) for v in first if np.all(np.isfinite(v))]
         groups = [(f, k) for f in _FIELDS2 for k in exact.kinds]
         groups += [(f, k) for f in _FIELDS1 for k in exact.vkinds]
@@ -165,6 +165,19 @@ class ChebyshevLimits(ProjectedLimits):
             return np.concatenate([self._columns(co), dq], axis=1)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             return np.full((n, 1), np.nan)
+
+    def _sample_all(self, spans: list[tuple[float, float]], n: int) -> list[FloatArray]:
+        """:meth:`_sample` of every span, in one evaluation of the exact rows (one batch of
+        the dynamics: ~0.6 ms less on a UR5 spline's four stretches); one span at a time
+        where that fails (each then NaN on its own, as :meth:`_sample`)."""
+        x = _cheb_points(n)
+        s = np.concatenate([0.5 * (lo + hi) + 0.5 * (hi - lo) * x for lo, hi in spans])
+        try:
+            co, dq = self.exact.evaluate_with_tangent(s)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            return [self._sample(lo, hi, n) for lo, hi in spans]
+        values = np.concatenate([self._columns(co), dq], axis=1)
+        return [values[i * n : (i + 1) * n] for i in range(len(spans))]
 
     def _fit(self, lo: float, hi: float, splits: int, values: FloatArray | None = None) -> None:
         """Fit ``[lo, hi]`` from ``_FIRST`` points up (``values``: those samples, if taken)."""
