@@ -106,7 +106,7 @@ def test_a_stretch_whose_dynamics_fail_is_evaluated_directly_and_the_others_fitt
 
     monkeypatch.setattr(type(exact), "evaluate_with_tangent", flaky)
     approx = ChebyshevLimits(exact)
-    inside = [1 / 3 <= st.lo and st.hi <= 2 / 3 for st in approx.stretches]
+    inside = [st.lo >= 1 / 3 and st.hi <= 2 / 3 for st in approx.stretches]
     assert any(inside) and not all(inside)
     assert [st.coef is None for st in approx.stretches] == inside
     for st, ref in zip(approx.stretches, good.stretches, strict=True):
@@ -262,3 +262,45 @@ def test_round_off_of_the_dynamics_does_not_block_convergence() -> None:
     assert sol.status == "optimal", sol.message
     assert "retry" not in sol.options
     assert max(sol.checks.relative_violations.values()) < 1e-9
+
+
+def test_the_candidates_sampling_follows_the_interpolants() -> None:
+    """The switch-point search's samples (``switch_points.sampling``): on each stretch of the
+    interpolants, uniformly, max(⌈250·width⌉, 2·coefficients) intervals — 1,000 a path length
+    on a stretch evaluated directly (the |s − 0.37|³ path's) and on the exact rows — counted
+    here from the stretches themselves; the grid is computed once per limits object, read-only."""
+    import math
+
+    from toptrack.solver.switch_points import sampling
+
+    def expected(approx: ChebyshevLimits) -> list[int]:
+        return [
+            math.ceil(1000 * (st.hi - st.lo))
+            if st.coef is None
+            else max(math.ceil(250 * (st.hi - st.lo)), 2 * st.coef.shape[0])
+            for st in approx.stretches
+        ]
+
+    c = 0.37
+    kinked = CallablePath(
+        lambda s: np.column_stack([s, np.abs(s - c) ** 3]),
+        lambda s: np.column_stack([np.ones_like(s), 3 * np.sign(s - c) * (s - c) ** 2]),
+        lambda s: np.column_stack([np.zeros_like(s), 6 * np.abs(s - c)]),
+        0.0,
+        1.0,
+        ["x", "y"],
+    )
+    point = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
+    for problem in (_problem(), toptrack.Problem(point, kinked, [AccelerationLimit([1.0, 1.0])])):
+        approx = ChebyshevLimits(problem.projected_limits())
+        grid = sampling(approx, 0.0, 1.0)
+        assert np.all(np.diff(grid) > 0) and grid[0] == 0.0 and grid[-1] == 1.0
+        counts = [
+            int(np.count_nonzero((grid > st.lo) & (grid < st.hi))) + 1 for st in approx.stretches
+        ]
+        assert counts == expected(approx)
+        assert all(st.lo in grid for st in approx.stretches)
+        assert sampling(approx, 0.0, 1.0) is grid and not grid.flags.writeable
+    assert any(st.coef is None for st in approx.stretches)  # (the second: a direct stretch)
+    exact = _problem().projected_limits()
+    np.testing.assert_array_equal(sampling(exact, 0.0, 1.0), np.linspace(0.0, 1.0, 1001))

@@ -74,6 +74,17 @@ def sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArra
     1,000 uniform intervals everywhere, which missed a gravity well 2e-3 of the path wide
     where no motion can pass, reported optimal; the 220-problem review sweep found the same
     events, statuses and retries at 100 uniform intervals as at 1,000.)"""
+    cache = limits.__dict__.setdefault("_sampling", {})  # (three searches ask for it)
+    key = (float(s_start), float(s_end))
+    if key not in cache:
+        grid = _sampling(limits, s_start, s_end)
+        grid.flags.writeable = False
+        cache[key] = grid
+    out: FloatArray = cache[key]
+    return out
+
+
+def _sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArray:
     length = s_end - s_start
     stretches = getattr(limits, "stretches", None)
     if not stretches or not length > 0:
