@@ -301,6 +301,22 @@ def test_the_candidates_sampling_follows_the_interpolants() -> None:
         assert counts == expected(approx)
         assert all(st.lo in grid for st in approx.stretches)
         assert sampling(approx, 0.0, 1.0) is grid and not grid.flags.writeable
+        # the MVC's zeros: a multiple of those on each stretch, at least 1,000 a path length,
+        # holding them bitwise (the search reuses the MVC computed there)
+        dense = sampling(approx, 0.0, 1.0, dense=True)
+        assert np.all(np.isin(grid, dense))
+        fine = [
+            int(np.count_nonzero((dense > st.lo) & (dense < st.hi))) + 1 for st in approx.stretches
+        ]
+        assert fine == [
+            n * max(math.ceil(1000 * (st.hi - st.lo) / n), 1)
+            for n, st in zip(counts, approx.stretches, strict=True)
+        ]
     assert any(st.coef is None for st in approx.stretches)  # (the second: a direct stretch)
     exact = _problem().projected_limits()
     np.testing.assert_array_equal(sampling(exact, 0.0, 1.0), np.linspace(0.0, 1.0, 1001))
+    # the exact object's caches are not the interpolated one's (it was copied from its
+    # __dict__; a helper's review of 2026-12-22 found the uniform grid shared)
+    assert sampling(ChebyshevLimits(exact), 0.0, 1.0).size < 1001
+    exact.__dict__["_kernel"] = None  # (as a solve of the exact rows leaves it: not compiled)
+    assert "_kernel" not in ChebyshevLimits(exact).__dict__  # (it compiles its own)

@@ -147,7 +147,7 @@ def test_other_candidates_far_above_the_curves_are_not_located(
         # (one that coincides with a switch point of the eager run ranked before it would
         # be dropped once located, as the phase plane drops it: a kink on a singular point)
         if p is None or any(
-            coincide(p, q, length) and rank(q) <= rank(p) for q in eager.result.switch_points
+            coincide(p, q, length) and rank(q) < rank(p) for q in eager.result.switch_points
         ):
             continue
         optimum = float(envelope.velocity_at(p.s)[0])

@@ -142,6 +142,25 @@ def test_a_narrow_well_where_no_motion_passes_is_found(approximate: bool) -> Non
     assert "maximum velocity curve reaches zero" in sol.message and sol.limit == "Q2"
 
 
+def test_a_narrow_zone_of_a_broad_bump_where_no_motion_passes_is_found() -> None:
+    """A broad gravity bump (w = 0.05: the fit takes one stretch, 121 coefficients) whose
+    peak g = e^((h/w)²) just exceeds the bound: |Q2| = g e^(−(x − c)²/w²) > 1 exactly for
+    |x − c| < h = 1.25e-3, whatever the motion.  The candidates' 250 intervals step over
+    the zone (the result was "optimal", the dense check passing, |Q2| = 1.0006 planned at
+    x = c: found by a helper's review of 2026-12-22); the MVC's zeros are sought on 1,000
+    intervals a path length.  Expected location: the closed form c − h."""
+    w, h, c = 0.05, 1.25e-3, 0.5503
+    g = math.exp((h / w) ** 2)
+    system = TensorSystem(
+        ["x", "y"], [["1", "0"], ["0", "1"]], f"{g!r}*y*exp(-(x - {c})**2/{w}**2)"
+    )
+    path = ImplicitPath(SymbolicEquations(["x", "y"], ["y"], "x"), [0.0, 0.0], [1.0, 0.0])
+    sol = toptrack.solve(toptrack.Problem(system, path, [ForceLimit([5.0, 1.0])]))
+    assert sol.status == "infeasible", sol.message
+    assert sol.location == pytest.approx(c - h, abs=1e-12)
+    assert "maximum velocity curve reaches zero" in sol.message and sol.limit == "Q2"
+
+
 def test_a_zero_of_the_mvc_inside_a_gap_is_found_by_the_gaps_sampling(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -152,7 +171,7 @@ def test_a_zero_of_the_mvc_inside_a_gap_is_found_by_the_gaps_sampling(
     curve covers …", as before 2026-12-22).  Expected location: c − w √(ln 4)."""
     from toptrack.solver import phase_plane, switch_points
 
-    def coarse(limits: object, a: float, b: float) -> np.ndarray:
+    def coarse(limits: object, a: float, b: float, dense: bool = False) -> np.ndarray:
         return np.array([a, 0.3, 0.8, b])
 
     monkeypatch.setattr(phase_plane, "sampling", coarse)

@@ -1217,3 +1217,44 @@ def test_the_rows_events_are_shared_only_by_limits_of_one_structure() -> None:
     assert events(limits(-np.inf, 3.0)) == [both[0], *both[2:]]
     assert events(limits(-3.0, np.inf)) == both[1:]
     assert events(limits(-3.0, 3.0)) == both
+
+
+def test_rest_flags_mark_where_rest_is_not_admissible() -> None:
+    """``kernel.rest_flags`` (the dense search for the MVC's zeros): on a gravity bump
+    g e^(−(x − c)²/w²) just above its bound (g = e^((h/w)²)), rest is inadmissible exactly
+    for |x − c| < h (closed form; points within 1e-9 of the zone's edges not judged); and it
+    agrees with ``rows.acceleration_bounds`` at ṡ = 0 on the same interpolated rows of a
+    UR5 spline (torque, velocity and acceleration limits), where rest is admissible, and with
+    a tenth of its torques, where it is not at some points (409 of 2,001)."""
+    from toptrack.path.implicit import ImplicitPath, SymbolicEquations
+    from toptrack.solver.switch_points import rest_suspects
+    from toptrack.system.tensor import TensorSystem
+
+    w, h, c = 0.05, 1.25e-3, 0.5503
+    g = math.exp((h / w) ** 2)
+    system = TensorSystem(
+        ["x", "y"], [["1", "0"], ["0", "1"]], f"{g!r}*y*exp(-(x - {c})**2/{w}**2)"
+    )
+    path = ImplicitPath(SymbolicEquations(["x", "y"], ["y"], "x"), [0.0, 0.0], [1.0, 0.0])
+    limits = ChebyshevLimits(
+        toptrack.Problem(system, path, [ForceLimit([5.0, 1.0])]).projected_limits()
+    )
+    assert kernel.Kernel.create(limits) is not None
+    limits.__dict__["_kernel"] = kernel.Kernel.create(limits)
+    s = np.linspace(0.0, 1.0, 100_001)
+    flags = rest_suspects(limits, s)
+    judged = np.abs(np.abs(s - c) - h) > 1e-9
+    np.testing.assert_array_equal(flags[judged], (np.abs(s - c) < h)[judged])
+    assert flags.sum() > 200
+    arm, spline, others = robot_spline("ur5", 0)
+    for scale in (1.0, 0.1):  # (at 0.1 of its torques gravity wins at places)
+        problem = toptrack.Problem(
+            arm, spline, [ForceLimit(arm.effort_limits * scale), *others[1:]]
+        )
+        ur5 = ChebyshevLimits(problem.projected_limits())
+        ur5.__dict__["_kernel"] = kernel.Kernel.create(ur5)
+        s = np.linspace(0.0, 1.0, 2001)
+        bounds = rows.acceleration_bounds(ur5.evaluate(s), np.zeros(s.size))
+        inadmissible = (bounds.lower > bounds.upper) | (bounds.static_violation > 0)
+        np.testing.assert_array_equal(rest_suspects(ur5, s), inadmissible)
+        assert (0 < inadmissible.sum() < s.size) if scale < 1 else not inadmissible.any()

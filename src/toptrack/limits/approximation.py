@@ -89,6 +89,11 @@ _FIRST = 32
 """Chebyshev points a stretch's fit starts from (doubled until it converges)."""
 
 
+_CACHES = ("_kernel", "_sampling", "_structure")
+"""What the solver caches on a limits object (``toptrack.solver``): never copied from the
+exact object to its interpolated one."""
+
+
 class _Stretch:
     """One interval ``[lo, hi]`` with its interpolant (``coef``), or ``coef = None``: direct."""
 
@@ -110,7 +115,9 @@ class ChebyshevLimits(ProjectedLimits):
         max_degree: int = 256,
         max_splits: int = 5,
     ):
-        self.__dict__.update(exact.__dict__)  # the same rows, names, bounds and breakpoints
+        # the same rows, names, bounds and breakpoints (not the solver's caches of the exact
+        # object: its compiled kernel, or none, and its samplings)
+        self.__dict__.update({k: v for k, v in exact.__dict__.items() if k not in _CACHES})
         self.exact = exact
         s0, s1 = float(exact.path.s_start), float(exact.path.s_end)
         inner = np.concatenate([exact.breakpoints, np.asarray(cuts, dtype=float)])

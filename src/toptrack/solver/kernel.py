@@ -68,6 +68,7 @@ __all__ = [
     "pair_mvc",
     "profile_points",
     "profile_rows",
+    "rest_flags",
     "run_steps",
     "tangent_values",
     "velocity_known",
@@ -1806,6 +1807,55 @@ def profile_points(
         best, row = velocity_cap(co, m, r, elo, ehi)
         vel[p] = best
         vrow[p] = row if math.isfinite(best) else -1
+
+
+@_jit
+def rest_flags(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    s: FloatArray,
+    out: IntArray,
+) -> None:
+    """1 where no path acceleration is admissible at rest (ṡ = 0) at ``s`` — the rows'
+    intervals of ``s̈ = (B − c)/a`` disjoint, or a row with ``a = 0`` whose ``c`` is outside
+    its bounds, as ``rows.acceleration_bounds`` at ṡ = 0 — and where a coefficient is not
+    finite (the MVC decides there); else 0.  Only the columns ``a`` and ``c`` are evaluated:
+    a few times cheaper than :func:`profile_points`, for a dense search of the MVC's zeros
+    (it vanishes where rest is not admissible)."""
+    cols = np.empty(2 * m, dtype=np.int64)
+    for j in range(m):
+        cols[j] = j
+        cols[m + j] = 2 * m + j
+    vals = np.empty(2 * m)
+    for p in range(s.size):
+        columns(edges, coef, ndeg, s[p], cols, vals)
+        upper = inf
+        lower = -inf
+        bad = False
+        for j in range(m):
+            a = vals[j]
+            c = vals[m + j]
+            if not (math.isfinite(a) and math.isfinite(c)):
+                bad = True
+                break
+            if a > 0.0:
+                up = (hi[j] - c) / a
+                dn = (lo[j] - c) / a
+            elif a < 0.0:
+                up = (lo[j] - c) / a
+                dn = (hi[j] - c) / a
+            else:
+                if c > hi[j] or c < lo[j]:
+                    bad = True
+                    break
+                continue
+            upper = min(upper, up)
+            lower = max(lower, dn)
+        out[p] = 1 if bad or lower > upper else 0
 
 
 @_jit

@@ -58,6 +58,7 @@ from .switch_points import (
     find_cusps,
     find_switch_points,
     rank,
+    rest_suspects,
     sampling,
 )
 from .time_law import Segment, TimeLaw
@@ -252,9 +253,19 @@ def solve_phase_plane(
 
     grid = off_cusps(sampling(limits, s_start, s_end))
     prof = boundary_profile(limits, grid)
-    stop = _mvc_zero(limits, grid, prof.value, at)
-    if stop is not None:
-        return stop
+    stops = [_mvc_zero(limits, grid, prof.value, at)]
+    # and on the denser sampling of the MVC's zeros, where rest may not be admissible (the
+    # MVC computed only there and just before: a smooth bump of a row that just crosses its
+    # bound makes a zone as narrow as it likes, which the curves' steps pass over)
+    dense = off_cusps(sampling(limits, s_start, s_end, dense=True))
+    if dense.size > grid.size:
+        suspect = np.nonzero(rest_suspects(limits, dense))[0]
+        if suspect.size:
+            near = dense[np.unique(np.concatenate([suspect, np.maximum(suspect - 1, 0)]))]
+            stops.append(_mvc_zero(limits, near, boundary_profile(limits, near).value, at))
+    zeros = [x for x in stops if x is not None]
+    if zeros:  # (the first along the path)
+        return min(zeros, key=lambda x: float(x.location if x.location is not None else 0.0))
 
     delta = 1e-6 * length  # half-width of the bridge through a singular point
     # a point above an extremal curve by more than the curves' error is not on the optimum
@@ -359,9 +370,10 @@ def solve_phase_plane(
         deferred: list[Deferred] | None = [] if _attempt == 0 else None
         if extra is not None:  # (the gap's own sampling: the MVC may vanish inside it)
             inner = off_cusps(extra)
-            stop = _mvc_zero(limits, inner, boundary_profile(limits, inner).value, at)
-            if stop is not None:
-                return stop
+            if inner.size:  # (a gap within round-off of a cusp has no points of its own)
+                stop = _mvc_zero(limits, inner, boundary_profile(limits, inner).value, at)
+                if stop is not None:
+                    return stop
         found = find_switch_points(
             limits, s_start, s_end, extra=extra, cusps=cusps, known=prof, deferred=deferred
         )

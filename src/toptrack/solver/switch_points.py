@@ -43,6 +43,7 @@ __all__ = [
     "cusp_blocked",
     "find_cusps",
     "find_switch_points",
+    "rest_suspects",
     "sampling",
 ]
 
@@ -50,15 +51,21 @@ FloatArray = NDArray[np.float64]
 _EPS = float(np.finfo(float).eps)
 
 SAMPLES = 250
-"""Sampling intervals per path length, at least, in the search for candidates (and cusps,
-and the MVC's zeros; :func:`sampling`)."""
+"""Sampling intervals per path length, at least, in the search for candidates and cusps
+(:func:`sampling`)."""
+
+ZERO_SAMPLES = 1000
+"""Sampling intervals per path length, at least, in the search for the MVC's zeros
+(:func:`sampling` with ``dense=True``)."""
 
 _EXACT_SAMPLES = 1000
 """Sampling intervals per path length where the rows are evaluated directly (no interpolant
 tells how finely they vary)."""
 
 
-def sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArray:
+def sampling(
+    limits: ProjectedLimits, s_start: float, s_end: float, *, dense: bool = False
+) -> FloatArray:
     """The points of ``[s_start, s_end]`` on which candidates are sought: a feature is found
     where a sign or a key changes between two of them, then located to round-off.
 
@@ -70,21 +77,26 @@ def sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArra
     at least :data:`SAMPLES` per path length; where the rows are evaluated directly,
     :data:`_EXACT_SAMPLES` per path length.  Two changes inside one interval are not seen;
     the envelope then has a gap, and the phase plane samples the gap again on 400 points of
-    its own (:func:`toptrack.solver.phase_plane.solve_phase_plane`).  (Until 2026-12-22:
-    1,000 uniform intervals everywhere, which missed a gravity well 2e-3 of the path wide
-    where no motion can pass, reported optimal; the 220-problem review sweep found the same
-    events, statuses and retries at 100 uniform intervals as at 1,000.)"""
+    its own (:func:`toptrack.solver.phase_plane.solve_phase_plane`).
+
+    ``dense=True``: the points on which the MVC's zeros are sought, a multiple of those on
+    each stretch (which they include, bitwise) and at least :data:`ZERO_SAMPLES` per path
+    length.  Where a smooth, broad bump of a row just crosses its bound, the MVC vanishes on a
+    zone as narrow as it likes, and the curves' steps pass over it: 250 intervals missed
+    zones 2.5e-3 … 3.8e-3 of the path wide that 1,000 find.  (Until 2026-12-22: 1,000 uniform
+    intervals for all of it; the 220-problem review sweep found the same events, statuses
+    and retries with 100 uniform intervals for the candidates.)"""
     cache = limits.__dict__.setdefault("_sampling", {})  # (three searches ask for it)
-    key = (float(s_start), float(s_end))
+    key = (float(s_start), float(s_end), dense)
     if key not in cache:
-        grid = _sampling(limits, s_start, s_end)
+        grid = _sampling(limits, s_start, s_end, dense)
         grid.flags.writeable = False
         cache[key] = grid
     out: FloatArray = cache[key]
     return out
 
 
-def _sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArray:
+def _sampling(limits: ProjectedLimits, s_start: float, s_end: float, dense: bool) -> FloatArray:
     length = s_end - s_start
     stretches = getattr(limits, "stretches", None)
     if not stretches or not length > 0:
@@ -94,11 +106,14 @@ def _sampling(limits: ProjectedLimits, s_start: float, s_end: float) -> FloatArr
         lo, hi = max(float(st.lo), s_start), min(float(st.hi), s_end)
         if not hi > lo:
             continue
+        share = (hi - lo) / length
         if st.coef is None:
-            count = math.ceil(_EXACT_SAMPLES * (hi - lo) / length)
+            count = math.ceil(_EXACT_SAMPLES * share)
         else:
-            count = max(math.ceil(SAMPLES * (hi - lo) / length), 2 * st.coef.shape[0])
-        parts.append(np.linspace(lo, hi, count + 1))
+            count = max(math.ceil(SAMPLES * share), 2 * st.coef.shape[0])
+        times = max(math.ceil(ZERO_SAMPLES * share / count), 1)
+        points = np.linspace(lo, hi, count * times + 1)
+        parts.append(points if dense else points[::times])
     if not parts:
         return np.linspace(s_start, s_end, _EXACT_SAMPLES + 1)
     grid = np.unique(np.concatenate([[s_start, s_end], *parts]))
@@ -194,6 +209,23 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
     co = safe_evaluate(limits, s)
     mv = max_velocity(co)
     return _Profile(s, mv.acceleration, mv.velocity, mv.pair, mv.velocity_row)
+
+
+def rest_suspects(limits: ProjectedLimits, s: FloatArray) -> NDArray[np.bool_]:
+    """Where rest (ṡ = 0) may not be admissible at the parameters ``s`` (the MVC vanishes
+    there): the compiled :func:`toptrack.solver.kernel.rest_flags` on the interpolants (a
+    non-finite coefficient counts), else where :func:`boundary_profile` is not positive."""
+    kernel = compiled_kernel(limits)
+    ss = np.atleast_1d(np.asarray(s, dtype=float))
+    if kernel is not None and ss.size and _inside(kernel, ss):
+        from .kernel import rest_flags
+
+        k = kernel
+        out = np.empty(ss.size, dtype=np.int64)
+        rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, out)
+        flags: NDArray[np.bool_] = out != 0
+        return flags
+    return np.asarray(~(boundary_profile(limits, ss).value > 0))
 
 
 def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | None) -> _Profile:
