@@ -115,11 +115,12 @@ def test_a_stretch_whose_dynamics_fail_is_evaluated_directly_and_the_others_fitt
             assert ref.coef is not None and np.array_equal(st.coef, ref.coef)
 
 
-def test_a_stretch_that_does_not_converge_is_evaluated_directly() -> None:
-    """q = |s − 0.37|³ has a jump in q‴ at 0.37 that no breakpoint announces: Chebyshev
-    converges only algebraically there, so after its bisections the stretch holding 0.37 is
-    evaluated directly, and the answer is the direct one."""
-    c = 0.37
+_KINK = 0.37
+
+
+def _kinked_problem() -> toptrack.Problem:
+    """A point mass on q = (s, |s − 0.37|³) under acceleration limits: q‴ jumps at 0.37."""
+    c = _KINK
     path = CallablePath(
         lambda s: np.column_stack([s, np.abs(s - c) ** 3]),
         lambda s: np.column_stack([np.ones_like(s), 3 * np.sign(s - c) * (s - c) ** 2]),
@@ -129,7 +130,15 @@ def test_a_stretch_that_does_not_converge_is_evaluated_directly() -> None:
         ["x", "y"],
     )
     point = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
-    problem = toptrack.Problem(point, path, [AccelerationLimit([1.0, 1.0])])
+    return toptrack.Problem(point, path, [AccelerationLimit([1.0, 1.0])])
+
+
+def test_a_stretch_that_does_not_converge_is_evaluated_directly() -> None:
+    """q = |s − 0.37|³ has a jump in q‴ at 0.37 that no breakpoint announces: Chebyshev
+    converges only algebraically there, so after its bisections the stretch holding 0.37 is
+    evaluated directly, and the answer is the direct one."""
+    c = _KINK
+    problem = _kinked_problem()
     approx = ChebyshevLimits(problem.projected_limits())
     direct = [st for st in approx.stretches if st.coef is None]
     assert direct and all(st.lo <= c <= st.hi for st in direct)
@@ -281,17 +290,7 @@ def test_the_candidates_sampling_follows_the_interpolants() -> None:
             for st in approx.stretches
         ]
 
-    c = 0.37
-    kinked = CallablePath(
-        lambda s: np.column_stack([s, np.abs(s - c) ** 3]),
-        lambda s: np.column_stack([np.ones_like(s), 3 * np.sign(s - c) * (s - c) ** 2]),
-        lambda s: np.column_stack([np.zeros_like(s), 6 * np.abs(s - c)]),
-        0.0,
-        1.0,
-        ["x", "y"],
-    )
-    point = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]])
-    for problem in (_problem(), toptrack.Problem(point, kinked, [AccelerationLimit([1.0, 1.0])])):
+    for problem in (_problem(), _kinked_problem()):
         approx = ChebyshevLimits(problem.projected_limits())
         grid = sampling(approx, 0.0, 1.0)
         assert np.all(np.diff(grid) > 0) and grid[0] == 0.0 and grid[-1] == 1.0
