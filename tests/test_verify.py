@@ -311,3 +311,26 @@ def test_the_configuration_alone_is_the_evaluated_motions() -> None:
     q = sol.trajectory.configuration(t)
     assert np.array_equal(q, sol.trajectory.evaluate(t).q)
     assert np.array_equal(q[-1], path.q_end)
+
+
+def test_the_dense_check_covers_the_path_and_sees_a_narrow_well_the_solver_missed() -> None:
+    """A gravity well 7e-4 of the path wide (|Q2| = 4 e^(−(x − c)²/w²) > 1 for
+    |x − c| < w √(ln 4), w = 3e-4, whatever the motion) that the interpolants' first samples
+    miss (the fit converges to a constant) and the curves' steps pass over: the motion
+    planned through it has |Q2| = 4 there.  The dense check's samples are about 1/2,000 of
+    the path apart in s, at most (``verify.PATH_SAMPLES``), so it sees the violation and the result
+    is failed, not optimal (with 100 points a step alone, as until 2026-12-22, it was
+    "optimal", the check passing)."""
+    from toptrack.path.implicit import ImplicitPath, SymbolicEquations
+    from toptrack.verify import PATH_SAMPLES, dense_times
+
+    g, w, c = 4.0, 3e-4, 0.5024
+    system = TensorSystem(["x", "y"], [["1", "0"], ["0", "1"]], f"{g}*y*exp(-(x - {c})**2/{w}**2)")
+    path = ImplicitPath(SymbolicEquations(["x", "y"], ["y"], "x"), [0.0, 0.0], [1.0, 0.0])
+    problem = toptrack.Problem(system, path, [ForceLimit([5.0, 1.0])])
+    unchecked = toptrack.solve(problem, verify=False)
+    assert unchecked.status == "optimal"  # (the solver's own resolution misses it)
+    s = unchecked.trajectory.time_law.evaluate(dense_times(unchecked.trajectory, 100))[0]
+    assert np.max(np.diff(s)) <= 1.1 / PATH_SAMPLES  # (uniform in time between two: ~1/2,000)
+    sol = toptrack.solve(problem)
+    assert sol.status == "failed" and "force limit violated" in sol.message, sol.message

@@ -3,7 +3,8 @@
 Two checks that do not trust the solver's own grid:
 
 1. **Dense resampling.**  The final trajectory is evaluated at ``points_per_step`` (≥ 100)
-   points in every integration step, and every limit's quantity is recomputed *directly* from
+   points in every integration step, and about every 1/2,000 of the path at least (in ``s``:
+   :data:`PATH_SAMPLES`), and every limit's quantity is recomputed *directly* from
    the motion ``(q, q̇, q̈)`` — for force limits by inverse dynamics, not through the projected
    coefficients the solver used.  Reported: the largest violation of each limit kind (0 if
    none) and the largest path residual ``|f^M(q)|``.
@@ -129,14 +130,36 @@ def judge(checks: Checks, motion_size: float) -> list[str]:
     return out
 
 
+PATH_SAMPLES = 2000
+"""The dense check's samples are about 1/this of the path apart in ``s``, at most (besides
+``points_per_step`` in every step): a long step at speed covers much of the path, and a
+narrow feature of another limit between its samples would pass unseen."""
+
+
 def dense_times(trajectory: Trajectory, points_per_step: int) -> FloatArray:
     """``points_per_step`` uniformly spaced times in every segment of the time law (ends
-    included)."""
+    included), and more where consecutive ones are more than 1/:data:`PATH_SAMPLES` of the
+    path apart in ``s``: as many as that needs, uniformly in time between them (so about
+    that far apart in ``s``: within a few per cent where ṡ changes between them)."""
     chunks = []
     frac = np.linspace(0.0, 1.0, points_per_step + 1)
     for seg in trajectory.time_law.segments:
         chunks.append(seg.t_start + frac * (seg.t_end - seg.t_start))
-    return np.unique(np.concatenate(chunks))
+    t = np.unique(np.concatenate(chunks))
+    path = trajectory.path
+    spacing = abs(float(path.s_end) - float(path.s_start)) / PATH_SAMPLES
+    if t.size < 2 or not spacing > 0:
+        return t
+    s = trajectory.time_law.evaluate(t)[0]
+    more = np.ceil(np.abs(np.diff(s)) / spacing).astype(np.int64) - 1
+    wide = np.nonzero(more > 0)[0]
+    if not wide.size:
+        return t
+    extra = [
+        t[i] + (t[i + 1] - t[i]) * np.arange(1, k + 1) / (k + 1)
+        for i, k in zip(wide, more[wide], strict=True)
+    ]
+    return np.unique(np.concatenate([t, *extra]))
 
 
 def dense_check(
