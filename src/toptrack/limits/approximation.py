@@ -165,23 +165,19 @@ class ChebyshevLimits(ProjectedLimits):
     def _sample(self, lo: float, hi: float, n: int) -> FloatArray:
         """The row columns and q′ at the ``n`` Chebyshev points of ``[lo, hi]`` (NaN where
         the exact evaluation fails)."""
-        x = _cheb_points(n)
-        s = 0.5 * (lo + hi) + 0.5 * (hi - lo) * x
-        try:
-            co, dq = self.exact.evaluate_with_tangent(s)
-            return np.concatenate([self._columns(co), dq], axis=1)
-        except (ValueError, np.linalg.LinAlgError, FloatingPointError):
-            return np.full((n, 1), np.nan)
+        return self._sample_all([(lo, hi)], n)[0]
 
     def _sample_all(self, spans: list[tuple[float, float]], n: int) -> list[FloatArray]:
         """:meth:`_sample` of every span, in one evaluation of the exact rows (one batch of
         the dynamics: ~0.6 ms less on a UR5 spline's four stretches); one span at a time
-        where that fails (each then NaN on its own, as :meth:`_sample`)."""
+        where that fails (each then NaN on its own)."""
         x = _cheb_points(n)
         s = np.concatenate([0.5 * (lo + hi) + 0.5 * (hi - lo) * x for lo, hi in spans])
         try:
             co, dq = self.exact.evaluate_with_tangent(s)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+            if len(spans) == 1:
+                return [np.full((n, 1), np.nan)]
             return [self._sample(lo, hi, n) for lo, hi in spans]
         values = np.concatenate([self._columns(co), dq], axis=1)
         return [values[i * n : (i + 1) * n] for i in range(len(spans))]

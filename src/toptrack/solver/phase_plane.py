@@ -259,13 +259,10 @@ def solve_phase_plane(
     # bound makes a zone as narrow as it likes, which the curves' steps pass over)
     dense = off_cusps(sampling(limits, s_start, s_end, dense=True))
     if dense.size > grid.size:
-        suspect = np.nonzero(rest_suspects(limits, dense))[0]
-        if suspect.size:
-            near = dense[np.unique(np.concatenate([suspect, np.maximum(suspect - 1, 0)]))]
-            stops.append(_mvc_zero(limits, near, boundary_profile(limits, near).value, at))
+        stops.append(_suspected_zero(limits, dense, at))
     zeros = [x for x in stops if x is not None]
     if zeros:  # (the first along the path)
-        return min(zeros, key=lambda x: float(x.location if x.location is not None else 0.0))
+        return min(zeros, key=lambda x: x.location or 0.0)
 
     delta = 1e-6 * length  # half-width of the bridge through a singular point
     # a point above an extremal curve by more than the curves' error is not on the optimum
@@ -369,11 +366,9 @@ def solve_phase_plane(
         # refinements locate every one, as a candidate skipped wrongly would leave a gap)
         deferred: list[Deferred] | None = [] if _attempt == 0 else None
         if extra is not None:  # (the gap's own sampling: the MVC may vanish inside it)
-            inner = off_cusps(extra)
-            if inner.size:  # (a gap within round-off of a cusp has no points of its own)
-                stop = _mvc_zero(limits, inner, boundary_profile(limits, inner).value, at)
-                if stop is not None:
-                    return stop
+            stop = _suspected_zero(limits, off_cusps(extra), at)
+            if stop is not None:
+                return stop
         found = find_switch_points(
             limits, s_start, s_end, extra=extra, cusps=cusps, known=prof, deferred=deferred
         )
@@ -582,6 +577,21 @@ def _mvc_zero(
         location=s_z,
         limit=name,
     )
+
+
+def _suspected_zero(
+    limits: ProjectedLimits, points: FloatArray, at: Callable[[float], str]
+) -> PhasePlaneResult | None:
+    """:func:`_mvc_zero` on ``points`` (increasing, no cusp on them; none at all within
+    round-off of a cusp's gap), the MVC computed only where rest may not be admissible
+    (:func:`rest_suspects`) and at the point before each of those."""
+    if not points.size:
+        return None
+    suspect = np.nonzero(rest_suspects(limits, points))[0]
+    if not suspect.size:
+        return None
+    near = points[np.unique(np.concatenate([suspect, np.maximum(suspect - 1, 0)]))]
+    return _mvc_zero(limits, near, boundary_profile(limits, near).value, at)
 
 
 def _position(p: SwitchPoint) -> tuple[float, int]:
