@@ -22,6 +22,7 @@ beyond it, and its steps shrink there).
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -52,6 +53,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 MAX = 1
 MIN = -1
 _EPS = float(np.finfo(float).eps)
@@ -565,6 +567,7 @@ class _Events:
         self.direction = direction
         self.s_limit = s_limit
         self.meet = meet
+        self.breakpoint = breakpoint
         active = rhs.active
         # the rows' events depend on the active row and on which bounds are finite only: made
         # once per such structure and row (shared by every solve with it; read, never written)
@@ -787,7 +790,7 @@ def _initial_compiled(
     compiled: Any = start_active
     found = compiled(
         kernel.edges, kernel.coef, kernel.ndeg, kernel.m, kernel.r, kernel.lo, kernel.hi,
-        kernel.elo, kernel.ehi, np.ascontiguousarray(limits.breakpoints, dtype=float),
+        kernel.elo, kernel.ehi, kernel.knots(limits.breakpoints),
         float(s), float(sd), int(mode == MAX), int(direction), out,
     )  # fmt: skip
     return Active(int(out[0]), int(out[1])) if found else None
@@ -888,9 +891,16 @@ def integrate_curve(
             label=label,
         )
 
+    knots = bps.tolist()  # (ascending: bisected per piece)
+
     def next_breakpoint(s_now: float) -> float | None:
-        ahead = bps[bps > s_now] if direction > 0 else bps[bps < s_now][::-1]
-        return float(ahead[0]) if ahead.size else None
+        if math.isnan(s_now):
+            return None
+        if direction > 0:
+            i = bisect_right(knots, s_now)
+            return knots[i] if i < len(knots) else None
+        i = bisect_left(knots, s_now)
+        return knots[i - 1] if i > 0 else None
 
     active, reason = initial_active(limits, origin, float(y[1]), mode, direction)
     if active is None:
@@ -900,7 +910,7 @@ def integrate_curve(
     knot: float | None = None  # the breakpoint the curve sits on (origin + σ may round off it)
     while True:
         s_now = origin + float(y[0]) if knot is None else knot
-        rhs = PhaseRhs(limits, active, origin, _window(bps, s_now, direction))
+        rhs = PhaseRhs(limits, active, origin, _window(knots, s_now, direction))
         piece = Piece(active, rhs)
         pieces.append(piece)
         if len(pieces) > max_pieces:
@@ -1093,60 +1103,28 @@ class _KernelStepper(_PieceStepper):
         atol: ArrayLike,
         first_step: float | None,
     ):
-        from .kernel import (
-            KIND_BREAKPOINT,
-            KIND_PATH_END,
-            KIND_ROW,
-            KIND_STALL,
-            KIND_VROW,
-            KernelPiece,
-        )
+        from .kernel import KernelPiece
 
         # the rows' events, then the few others but the crossing of curves: as arrays that
-        # depend on the active row and the kinds of the others only (cached with the rows')
-        is_v, row_rows, row_sides = ev.row_codes
-        n_rows = row_rows.size
-        own = [i for i in range(n_rows, len(ev.specs)) if ev.specs[i].kind != "meet"]
-        tail = [ev.specs[i] for i in own]
+        # depend on the active row and on which others there are only (cached with the rows';
+        # the other events' rows and sides are their kinds' fixed defaults, their values per
+        # piece — only a breakpoint has one; shared by every solve whose limits have the same
+        # structure, as the rows' events)
         active = rhs.active
+        has_meet, has_knot = ev.meet is not None, ev.breakpoint is not None
         cache = _KERNEL_EVENTS
-        # (the other events' rows and sides are their kinds' fixed defaults, their values
-        # are per piece: the kinds identify them; shared by every solve whose limits have the
-        # same structure, as the rows' events)
-        key = (
-            _structure(ev.limits),
-            active.order,
-            active.row,
-            tuple(own),
-            tuple(sp.kind for sp in tail),
-        )
+        key = (_structure(ev.limits), active.order, active.row, has_meet, has_knot)
         arrays = cache.get(key)
         if arrays is None:
             if len(cache) >= _CACHE_SIZE:
                 cache.clear()
-            codes = {
-                "row": KIND_ROW,
-                "vrow": KIND_VROW,
-                "stall": KIND_STALL,
-                "path_end": KIND_PATH_END,
-                "breakpoint": KIND_BREAKPOINT,
-            }
-            arrays = cache[key] = (
-                np.concatenate([np.arange(n_rows, dtype=np.int64), np.array(own, dtype=np.int64)]),
-                np.concatenate(
-                    [
-                        np.where(is_v, KIND_VROW, KIND_ROW).astype(np.int64),
-                        np.array([codes[sp.kind] for sp in tail], dtype=np.int64),
-                    ]
-                ),
-                np.concatenate([row_rows, np.array([sp.row for sp in tail], dtype=np.int64)]),
-                np.concatenate([row_sides, np.array([sp.side for sp in tail], dtype=np.int64)]),
-            )
+            arrays = cache[key] = self._event_arrays(ev)
         # (shared by every piece with these events: read, never written — not made read-only,
         # which numba would compile its kernels again for)
-        self.index, kinds, rows, sides = arrays
-        values = np.full(n_rows + len(tail), math.nan)
-        values[n_rows:] = [sp.value for sp in tail]
+        self.index, kinds, rows, sides, blank = arrays
+        values = blank.copy()
+        if has_knot:  # (the last of them)
+            values[-1] = ev.breakpoint
         self.rhs = rhs
         self.piece = KernelPiece(
             kernel,
@@ -1165,7 +1143,10 @@ class _KernelStepper(_PieceStepper):
             np.asarray(atol, dtype=float),
             counter=rhs,
         )
-        self.meet = _MeetEvents(ev) if ev.meet is not None else None
+        self._ev = ev
+        self._meet: _MeetEvents | None = None
+        # (the crossing's index in ev.specs: after the rows', the stall and the path end)
+        self.meet_index = len(ev.row_codes[1]) + 2 if has_meet else -1
         # the other curves as the compiled steps scan them; without a compiled form every
         # step is scanned here, one per call
         self._meet_arrays = ev.meet._packed() if ev.meet is not None else None
@@ -1177,6 +1158,50 @@ class _KernelStepper(_PieceStepper):
             raise IntegrationFailure("right-hand side not finite at the start", self.t, self.y)
         self.last_step_size = abs(float(first_step if first_step else h))
         self._queue: deque[tuple[Any, float, float, int, bool] | None] = deque()
+
+    @staticmethod
+    def _event_arrays(ev: _Events) -> tuple[IntArray, IntArray, IntArray, IntArray, FloatArray]:
+        """The compiled scan's events of ``ev``: the index of each in ``ev.specs``, its kind,
+        row and side, and its value (NaN but for a breakpoint, set per piece)."""
+        from .kernel import (
+            KIND_BREAKPOINT,
+            KIND_PATH_END,
+            KIND_ROW,
+            KIND_STALL,
+            KIND_VROW,
+        )
+
+        is_v, row_rows, row_sides = ev.row_codes
+        n_rows = row_rows.size
+        own = [i for i in range(n_rows, len(ev.specs)) if ev.specs[i].kind != "meet"]
+        tail = [ev.specs[i] for i in own]
+        codes = {
+            "row": KIND_ROW,
+            "vrow": KIND_VROW,
+            "stall": KIND_STALL,
+            "path_end": KIND_PATH_END,
+            "breakpoint": KIND_BREAKPOINT,
+        }
+        return (
+            np.concatenate([np.arange(n_rows, dtype=np.int64), np.array(own, dtype=np.int64)]),
+            np.concatenate(
+                [
+                    np.where(is_v, KIND_VROW, KIND_ROW).astype(np.int64),
+                    np.array([codes[sp.kind] for sp in tail], dtype=np.int64),
+                ]
+            ),
+            np.concatenate([row_rows, np.array([sp.row for sp in tail], dtype=np.int64)]),
+            np.concatenate([row_sides, np.array([sp.side for sp in tail], dtype=np.int64)]),
+            np.full(n_rows + len(tail), math.nan),
+        )
+
+    @property
+    def meet(self) -> _MeetEvents | None:
+        """The crossing of the other curves alone, as :func:`_first_event` scans it (made
+        when first needed)."""
+        if self._meet is None and self.meet_index >= 0:
+            self._meet = _MeetEvents(self._ev)
+        return self._meet
 
     def _fill(self) -> None:
         """The next steps, from one compiled call (:meth:`KernelPiece.run`): up to the
@@ -1199,7 +1224,7 @@ class _KernelStepper(_PieceStepper):
         step, h_next, theta, index, may_meet = item
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
-        if self.meet is not None and (may_meet or self._scan_each):
+        if self.meet_index >= 0 and (may_meet or self._scan_each):
             if self._meet_arrays is not None and _COMPILED_MEET:  # (the same, compiled)
                 from .kernel import meet_event
 
@@ -1208,20 +1233,22 @@ class _KernelStepper(_PieceStepper):
                 theta = float(
                     compiled(step._node_values(), step.t0, h, self.rhs.origin, *self._meet_arrays)
                 )
-                other = None if math.isnan(theta) else (step.t0 + theta * h, self.meet.index)
+                other = None if math.isnan(theta) else (step.t0 + theta * h, self.meet_index)
             else:
                 # (the scan's values at the anchors first: no other curve at or below this
                 # one at any anchor after the start is no crossing, as _first_event finds)
-                g = self.meet.values(step._node_values())[0]
-                other = _first_event(step, self.meet) if np.any(g[1:] <= 0) else None
+                meet = self.meet
+                assert meet is not None
+                g = meet.values(step._node_values())[0]
+                other = _first_event(step, meet) if np.any(g[1:] <= 0) else None
             if other is not None:
                 t_m = other[0]
                 if (
                     hit is None
                     or (t_m - hit[0]) * (step.t1 - step.t0) < 0
-                    or (t_m == hit[0] and self.meet.index < hit[1])
+                    or (t_m == hit[0] and self.meet_index < hit[1])
                 ):
-                    hit = (t_m, self.meet.index)
+                    hit = (t_m, self.meet_index)
         self.t, self.y = step.t1, step.y1
         self.last_step_size = h_next
         return step, hit
@@ -1247,17 +1274,16 @@ def compiled_kernel(limits: ProjectedLimits) -> Any:
     return cached
 
 
-def _window(bps: FloatArray, s_now: float, direction: int) -> tuple[float, float] | None:
-    """``[left, right]`` just inside the breakpoints around ``s_now`` (on the side the curve
-    moves into when it sits on one)."""
-    if bps.size == 0:
+def _window(knots: list[float], s_now: float, direction: int) -> tuple[float, float] | None:
+    """``[left, right]`` just inside the breakpoints ``knots`` (ascending) around ``s_now``
+    (on the side the curve moves into when it sits on one)."""
+    if not knots:
         return None
-    if direction > 0:
-        left, right = bps[bps <= s_now], bps[bps > s_now]
-    else:
-        left, right = bps[bps < s_now], bps[bps >= s_now]
-    lo = float(np.nextafter(left[-1], np.inf)) if left.size else -np.inf
-    hi = float(np.nextafter(right[0], -np.inf)) if right.size else np.inf
+    if math.isnan(s_now):  # (no breakpoint compares with it: no window)
+        return -math.inf, math.inf
+    i = bisect_right(knots, s_now) if direction > 0 else bisect_left(knots, s_now)
+    lo = math.nextafter(knots[i - 1], math.inf) if i > 0 else -math.inf
+    hi = math.nextafter(knots[i], -math.inf) if i < len(knots) else math.inf
     return lo, hi
 
 
@@ -1277,7 +1303,7 @@ def _inertia(limits: ProjectedLimits, rhs: PhaseRhs, sigma: float, row: int) -> 
 
     out = np.empty(1)
     compiled: Any = some_columns
-    compiled(kernel.edges, kernel.coef, kernel.ndeg, s, np.array([row], dtype=np.int64), out)
+    compiled(kernel.edges, kernel.coef, kernel.ndeg, s, kernel.column(row), out)
     return float(out[0])
 
 

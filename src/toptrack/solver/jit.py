@@ -22,7 +22,7 @@ import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 __all__ = [
     "AUTO_STEP_BUDGET",
@@ -62,6 +62,9 @@ class Usage:
     """Whether the compiled kernel may be used."""
     budget: int | None = None
     """Numpy steps left before :class:`BudgetExceeded` (``None``: no limit)."""
+    enabled: bool | None = field(default=None, repr=False)
+    """:func:`jit_enabled`'s answer inside the block, decided at its first call (the
+    environment is read once a block: ~1 µs a lookup, ~70 lookups a solve)."""
 
     @property
     def name(self) -> str:
@@ -93,7 +96,16 @@ def jit_enabled() -> bool:
     """Whether the compiled kernel is used here: allowed by :func:`implementation`,
     ``TOPTRACK_NO_JIT`` unset (or ``0``), and numba importable (imported by this check)."""
     usage = _STATE.get()
-    if (usage is not None and not usage.compiled) or _disabled_by_environment():
+    if usage is not None:
+        if usage.enabled is None:
+            usage.enabled = usage.compiled and _compiled_available()
+        return usage.enabled
+    return _compiled_available()
+
+
+def _compiled_available() -> bool:
+    """``TOPTRACK_NO_JIT`` unset (or ``0``) and numba importable (imported by this check)."""
+    if _disabled_by_environment():
         return False
     have = _HAVE_NUMBA.get("kernel")
     if have is None:  # (imported once: the import statement costs µs a call)

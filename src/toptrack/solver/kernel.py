@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, TypeVar, cast
 
 import numpy as np
@@ -3015,12 +3015,38 @@ class Kernel:
             np.ascontiguousarray(limits.ehi, dtype=float),
         )
 
+    _memo: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
+    """Small arrays the Python side passes again and again (made once: read, never written)."""
+
     def active_columns(self, row: int, order: int) -> IntArray:
         """Columns the right-hand side needs: a, b, c, d of a second-order row, or e, e′."""
-        m, r = self.m, self.r
-        if order == 2:
-            return np.array([row, m + row, 2 * m + row, 3 * m + row], dtype=np.int64)
-        return np.array([4 * m + row, 4 * m + r + row], dtype=np.int64)
+        key = ("active", row, order)
+        got: IntArray | None = self._memo.get(key)
+        if got is None:
+            m, r = self.m, self.r
+            if order == 2:
+                got = np.array([row, m + row, 2 * m + row, 3 * m + row], dtype=np.int64)
+            else:
+                got = np.array([4 * m + row, 4 * m + r + row], dtype=np.int64)
+            self._memo[key] = got
+        return got
+
+    def column(self, k: int) -> IntArray:
+        """The column ``k`` alone, as the compiled functions of some columns take it."""
+        key = ("column", k)
+        got: IntArray | None = self._memo.get(key)
+        if got is None:
+            got = self._memo[key] = np.array([k], dtype=np.int64)
+        return got
+
+    def knots(self, breakpoints: FloatArray) -> FloatArray:
+        """``breakpoints`` (the array of the limits this kernel interpolates) contiguous."""
+        got = self._memo.get(("knots", id(breakpoints)))
+        if got is None or got[0] is not breakpoints:  # (the array itself kept: ids recur)
+            got = (breakpoints, np.ascontiguousarray(breakpoints, dtype=float))
+            self._memo[("knots", id(breakpoints))] = got
+        out: FloatArray = got[1]
+        return out
 
 
 class KernelStep(Step):

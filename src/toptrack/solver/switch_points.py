@@ -690,6 +690,20 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     return out
 
 
+def _knot_list(limits: ProjectedLimits) -> list[float]:
+    """``limits.breakpoints`` as Python floats (cached on the array's identity)."""
+    bps = limits.breakpoints
+    got = _KNOTS.get(id(bps))
+    if got is None or got[0] is not bps:  # (the array itself kept: ids recur)
+        if len(_KNOTS) >= 64:
+            _KNOTS.clear()
+        got = _KNOTS[id(bps)] = (bps, [float(x) for x in np.asarray(bps, dtype=float)])
+    return got[1]
+
+
+_KNOTS: dict[int, tuple[Any, list[float]]] = {}
+
+
 def _knot_of_root(
     limits: ProjectedLimits,
     root: float,
@@ -703,14 +717,14 @@ def _knot_of_root(
     ``length``, or one beside it (within ``2h``, not a cusp, where every ``a`` is
     round-off) at which ``|a_k| ≤ tiny`` on the root's side — ``q′_j = 0`` at a PCHIP knot,
     the root found off it by noise."""
-    bps = limits.breakpoints
-    on = bps[np.abs(bps - root) <= 1e-9 * length]
-    if on.size:
-        return float(on[0])
+    bps = _knot_list(limits)  # (a few knots: Python floats, the same arithmetic)
+    on = [x for x in bps if abs(x - root) <= 1e-9 * length]
+    if on:
+        return on[0]
     near = [
-        float(x)
-        for x in bps[np.abs(bps - root) < 2 * h]
-        if not any(abs(x - c) <= 1e-9 * length for c in cusps)
+        x
+        for x in bps
+        if abs(x - root) < 2 * h and not any(abs(x - c) <= 1e-9 * length for c in cusps)
     ]
     if near:
         toward = float(np.nextafter(near[0], root))
@@ -737,10 +751,10 @@ class _RootValues:
         differences, or one-sided (second order, away from it) beside a knot, where
         b = M q″ + … jumps (not beside a cusp, whose own one-sided treatment the root's
         curves join)."""
-        h, bps = self.h, self.limits.breakpoints
-        near = bps[np.abs(bps - root) < 2 * h]
+        h = self.h
+        near = [x for x in _knot_list(self.limits) if abs(x - root) < 2 * h]
         beside_cusp = any(abs(root - x) < 2 * h for x in self.cusps)
-        side = 0 if beside_cusp or not near.size else (1 if root > near[0] else -1)
+        side = 0 if beside_cusp or not near else (1 if root > near[0] else -1)
         steps = np.array([0.0, 1.0, 2.0]) * side if side else np.array([-1.0, 0.0, 1.0])
         return side, root + h * steps
 
