@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..solver.jit import jit_enabled, kernel_module
 from .base import Coefficients, ProjectedLimits
 
 __all__ = ["ChebyshevLimits"]
@@ -234,7 +235,7 @@ class ChebyshevLimits(ProjectedLimits):
         count = ss.size
         kernel = self._compiled_for(ss) if not tangent else None
         if kernel is not None:
-            from ..solver.kernel import points_every_column
+            points_every_column = kernel_module().points_every_column
 
             out = np.empty((count, self.n_rows))
             compiled: Any = points_every_column
@@ -277,8 +278,6 @@ class ChebyshevLimits(ProjectedLimits):
             return None
         if not (self._edges[0] <= ss.min() and ss.max() <= self._edges[-1]):
             return None
-        from ..solver.jit import jit_enabled
-
         return kernel if jit_enabled() else None
 
     def tangent(self, s: ArrayLike) -> FloatArray:

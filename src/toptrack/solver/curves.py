@@ -35,7 +35,7 @@ from ..errors import InputError
 from ..integrate.rk import IntegrationFailure, Step, barycentric, make_stepper
 from ..integrate.scalar import brentq
 from ..limits.base import Coefficients, ProjectedLimits
-from .jit import count_step
+from .jit import count_step, jit_enabled, kernel_module, note_compiled
 from .rows import acceleration_bounds, row_noise
 
 __all__ = [
@@ -338,7 +338,7 @@ class Curve:
         steps = self._lookup()[0]
         packed = self._packed() if steps else None
         if packed is not None:
-            from .kernel import curve_locate
+            curve_locate = kernel_module().curve_locate
 
             keys, increasing, slack = self._ordered()
             self._fast = (curve_locate, np.ascontiguousarray(keys), int(increasing), slack, packed)
@@ -350,12 +350,10 @@ class Curve:
         """For a bridge (constant-acceleration steps only, no anchors) while compiled code is
         in use: what :meth:`locate` passes to :func:`toptrack.solver.kernel.constant_locate`,
         its closed form compiled; else ``None``."""
-        from .jit import jit_enabled, note_compiled
-
         arcs = [st for st in steps if isinstance(st, ConstantStep)]
         if not arcs or len(arcs) < len(steps) or not jit_enabled():
             return None
-        from .kernel import constant_locate
+        constant_locate = kernel_module().constant_locate
 
         note_compiled()
         rows = [
@@ -389,8 +387,6 @@ class Curve:
         if self._pack is None:
             steps = self._lookup()[0]
             anchors = [getattr(st, "_node_values", None) for st in steps]
-            from .jit import jit_enabled, note_compiled
-
             if not jit_enabled() or any(a is None for a in anchors):
                 self._pack = False
             else:
@@ -465,7 +461,7 @@ class CurveSet:
         ss = np.atleast_1d(np.asarray(s, dtype=float))
         packed = self._packed()
         if packed is not None:
-            from .kernel import envelope_velocity
+            envelope_velocity = kernel_module().envelope_velocity
 
             out = np.empty(ss.shape)
             compiled: Any = envelope_velocity
@@ -770,8 +766,6 @@ def _evaluating_kernel(limits: ProjectedLimits) -> Any:
     kernel = limits.__dict__.get("_kernel")
     if kernel is None or kernel is False:
         return None
-    from .jit import jit_enabled
-
     return kernel if jit_enabled() else None
 
 
@@ -784,7 +778,7 @@ def _initial_compiled(
     kernel = _evaluating_kernel(limits)
     if kernel is None:
         return None
-    from .kernel import start_active
+    start_active = kernel_module().start_active
 
     out = np.empty(2, dtype=np.int64)
     compiled: Any = start_active
@@ -1103,8 +1097,6 @@ class _KernelStepper(_PieceStepper):
         atol: ArrayLike,
         first_step: float | None,
     ):
-        from .kernel import KernelPiece
-
         # the rows' events, then the few others but the crossing of curves: as arrays that
         # depend on the active row and on which others there are only (cached with the rows';
         # the other events' rows and sides are their kinds' fixed defaults, their values per
@@ -1126,7 +1118,7 @@ class _KernelStepper(_PieceStepper):
         if has_knot:  # (the last of them)
             values[-1] = ev.breakpoint
         self.rhs = rhs
-        self.piece = KernelPiece(
+        self.piece = kernel_module().KernelPiece(
             kernel,
             active.row,
             active.side,
@@ -1226,7 +1218,7 @@ class _KernelStepper(_PieceStepper):
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
         if self.meet_index >= 0 and (may_meet or self._scan_each):
             if self._meet_arrays is not None and _COMPILED_MEET:  # (the same, compiled)
-                from .kernel import meet_event
+                meet_event = kernel_module().meet_event
 
                 compiled: Any = meet_event
                 h = step.t1 - step.t0
@@ -1257,19 +1249,13 @@ class _KernelStepper(_PieceStepper):
 def compiled_kernel(limits: ProjectedLimits) -> Any:
     """The compiled kernel of ``limits`` (a :class:`toptrack.solver.kernel.Kernel`, built once
     per object), or ``None``."""
-    from .jit import jit_enabled
-
     if not jit_enabled():
         return None
     cached = limits.__dict__.get("_kernel", False)
     if cached is False:
-        from .kernel import Kernel
-
-        cached = Kernel.create(limits)
+        cached = kernel_module().Kernel.create(limits)
         limits.__dict__["_kernel"] = cached
     if cached is not None:
-        from .jit import note_compiled
-
         note_compiled()
     return cached
 
@@ -1299,7 +1285,7 @@ def _inertia(limits: ProjectedLimits, rhs: PhaseRhs, sigma: float, row: int) -> 
         s = min(max(s, rhs.window[0]), rhs.window[1])  # (np.clip's arithmetic)
     if not kernel.edges[0] <= s <= kernel.edges[-1]:
         return None
-    from .kernel import some_columns
+    some_columns = kernel_module().some_columns
 
     out = np.empty(1)
     compiled: Any = some_columns

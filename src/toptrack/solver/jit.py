@@ -23,6 +23,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
+from typing import Any
 
 __all__ = [
     "AUTO_STEP_BUDGET",
@@ -33,6 +34,7 @@ __all__ = [
     "count_step",
     "implementation",
     "jit_enabled",
+    "kernel_module",
     "note_compiled",
 ]
 
@@ -116,6 +118,21 @@ def _compiled_available() -> bool:
 
 
 _HAVE_NUMBA: dict[str, bool] = {}
+
+
+def kernel_module() -> Any:
+    """:mod:`toptrack.solver.kernel`, imported when first needed (it imports numba): the
+    solver's modules take its functions from here, not by an import statement in each
+    function (~1 µs a call, ~200 a solve)."""
+    module = _MODULES.get("kernel")
+    if module is None:
+        from . import kernel as module
+
+        _MODULES["kernel"] = module
+    return module
+
+
+_MODULES: dict[str, Any] = {}
 
 
 def could_compile() -> bool:

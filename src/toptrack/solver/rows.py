@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..limits.base import Coefficients
-from .jit import jit_enabled
+from .jit import jit_enabled, kernel_module, note_compiled
 
 __all__ = [
     "Bounds",
@@ -108,7 +108,7 @@ def acceleration_bounds(co: Coefficients, sd: ArrayLike) -> Bounds:
 def _bounds_one(co: Coefficients, v: float) -> Bounds:
     """:func:`acceleration_bounds` at one state, by the compiled
     :func:`toptrack.solver.kernel.bounds_one` (the same values, ~20× cheaper)."""
-    from .kernel import bounds_one
+    bounds_one = kernel_module().bounds_one
 
     m = co.a.shape[1]
     rows = np.concatenate((co.a[0], co.b[0], co.c[0], co.d[0], co.lo[0], co.hi[0]))
@@ -193,11 +193,9 @@ def _first_failure(qa: FloatArray, qb: FloatArray, qc: FloatArray) -> FloatArray
 def _compiled_mvc() -> Any:
     """The compiled closed form of the MVC (:func:`toptrack.solver.kernel.mvc_pairs`), or
     ``None`` (the numpy path: :func:`toptrack.solver.jit.jit_enabled`)."""
-    from .jit import jit_enabled, note_compiled
-
     if not jit_enabled():
         return None
-    from .kernel import mvc_pairs
+    mvc_pairs = kernel_module().mvc_pairs
 
     note_compiled()
     return mvc_pairs

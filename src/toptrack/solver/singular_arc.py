@@ -45,6 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..integrate.rk import DENSE_NODES, Step
 from ..limits.base import Coefficients, ProjectedLimits
 from .curves import MAX, Active, Curve, PhaseRhs, Piece, compiled_kernel
+from .jit import kernel_module
 from .switch_points import SwitchPoint
 
 __all__ = ["SeriesArc", "SeriesStep", "series_arc"]
@@ -147,7 +148,7 @@ class SeriesStep(Step):
         return self._nodes
 
     def __call__(self, t: ArrayLike) -> FloatArray:
-        from .kernel import dense_points
+        dense_points = kernel_module().dense_points
 
         tt = np.asarray(t, dtype=float)
         flat = np.ascontiguousarray(tt.ravel())
@@ -167,7 +168,7 @@ class SeriesStep(Step):
     def truncate(self, t: float) -> SeriesStep:
         if t == self.t1:
             return self
-        from .kernel import arc_nodes
+        arc_nodes = kernel_module().arc_nodes
 
         node = np.empty_like(self._nodes)
         compiled: Any = arc_nodes
@@ -191,7 +192,8 @@ def series_arc(
     if kernel is None:
         return None
     from .kernel import ARC_POINTS, ARC_TERMS, some_columns
-    from .kernel import series_arc as compiled_arc
+
+    compiled_arc = kernel_module().series_arc
 
     k = point.row
     s0 = float(point.s)

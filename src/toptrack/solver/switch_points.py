@@ -33,6 +33,7 @@ from ..integrate.scalar import brentq_or_bisect
 from ..limits.approximation import _COMPILED_POINTS
 from ..limits.base import Coefficients, ProjectedLimits
 from .curves import compiled_kernel, safe_evaluate
+from .jit import kernel_module
 from .rows import acceleration_bounds, max_velocity, pair_max_velocity
 
 __all__ = [
@@ -191,7 +192,7 @@ def boundary_profile(limits: ProjectedLimits, s: FloatArray) -> _Profile:
     kernel = compiled_kernel(limits)
     ss = np.atleast_1d(np.asarray(s, dtype=float))
     if kernel is not None and ss.size and _inside(kernel, ss):
-        from .kernel import profile_points
+        profile_points = kernel_module().profile_points
 
         count = ss.size
         acc = np.empty(count)
@@ -218,7 +219,7 @@ def rest_suspects(limits: ProjectedLimits, s: FloatArray) -> NDArray[np.bool_]:
     kernel = compiled_kernel(limits)
     ss = np.atleast_1d(np.asarray(s, dtype=float))
     if kernel is not None and ss.size and _inside(kernel, ss):
-        from .kernel import rest_flags
+        rest_flags = kernel_module().rest_flags
 
         k = kernel
         out = np.empty(ss.size, dtype=np.int64)
@@ -301,7 +302,7 @@ def _tangent_function(
         out = np.empty(ss.size)
         k = kernel
         if known is not None and known.compiled and known.columns is not None:
-            from .kernel import tangent_known
+            tangent_known = kernel_module().tangent_known
 
             tangent_known(
                 k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, float(h),
@@ -309,7 +310,7 @@ def _tangent_function(
                 np.ascontiguousarray(known.columns), out,
             )  # fmt: skip
             return out
-        from .kernel import tangent_values
+        tangent_values = kernel_module().tangent_values
 
         tangent_values(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, float(h), out)
         return out
@@ -346,14 +347,14 @@ def _velocity_function(
         and kernel is not None
         and np.array_equal(known.s, s)
     ):
-        from .kernel import velocity_known
+        velocity_known = kernel_module().velocity_known
 
         out = np.empty(s.size)
         k = kernel
         velocity_known(k.m, k.r, k.lo, k.hi, k.elo, k.ehi, np.ascontiguousarray(known.columns), out)
         return out
     if kernel is not None and s.size and _inside(kernel, s):
-        from .kernel import velocity_values
+        velocity_values = kernel_module().velocity_values
 
         out = np.empty(s.size)
         k = kernel
@@ -397,7 +398,7 @@ def _column_root(
     a, b = float(grid[i]), float(grid[i + 1])
     xtol = 4 * _EPS * max(abs(a), length)
     if kernel is not None and col is not None and kernel.edges[0] <= a and b <= kernel.edges[-1]:
-        from .kernel import column_root
+        column_root = kernel_module().column_root
 
         compiled: Any = column_root
         x = float(compiled(kernel.edges, kernel.coef, kernel.ndeg, col, a, b, xtol))
@@ -431,7 +432,7 @@ def _bisect(keys: Callable[[FloatArray], NDArray[Any]], a: float, b: float) -> f
 def _rows_pair_key(kernel: Any, rows: NDArray[np.int64], m: int) -> Callable[[FloatArray], Any]:
     """The key of the pair setting the MVC of the rows ``rows`` alone at given points
     (compiled, :func:`toptrack.solver.kernel.profile_rows`), numbered as ``pair_key``."""
-    from .kernel import profile_rows
+    profile_rows = kernel_module().profile_rows
 
     def key(x: FloatArray) -> NDArray[Any]:
         acc, pair = np.empty(x.size), np.empty((x.size, 2), dtype=np.int64)
@@ -831,7 +832,7 @@ def _singular_points(
     noise = 1e-10 * float(np.max(usage, initial=0.0))
     kernel = compiled_kernel(limits)
     if kernel is not None:
-        from .kernel import columns as kernel_columns
+        kernel_columns = kernel_module().columns
 
         cols = [np.array([k], dtype=np.int64) for k in range(limits.m)]  # a_k is column k
         one = np.empty(1)
@@ -1069,7 +1070,7 @@ def find_switch_points(
         ``rows`` for mode 0; ``keys`` on the numpy path) changes between ``a`` and ``b``."""
         if kernel is None or not _inside(kernel, np.array([a, b])):
             return _bisect(keys, a, b)
-        from .kernel import bisect_key
+        bisect_key = kernel_module().bisect_key
 
         k = kernel
         return float(
@@ -1086,7 +1087,7 @@ def find_switch_points(
         rows = np.unique(np.concatenate([prof.pair[i], prof.pair[i + 1]]))
         if kernel is None or rows.min() < 0 or not _inside(kernel, np.array([a, b])):
             return locate(1, pair_key, a, b)
-        from .kernel import kink_locate
+        kink_locate = kernel_module().kink_locate
 
         k, out = kernel, np.empty(1)
         status = kink_locate(
