@@ -50,10 +50,17 @@ def _cheb_coefficients(values: FloatArray) -> FloatArray:
     scipy.fft costs ~0.2 s to import)."""
     n = values.shape[0]
     v = np.concatenate([values[::2], values[1::2][::-1]], axis=0)
-    twiddle = np.exp(-0.5j * np.pi * np.arange(n) / n).reshape((n,) + (1,) * (values.ndim - 1))
-    coef: FloatArray = (2.0 / n) * np.real(twiddle * np.fft.fft(v, axis=0))
+    twiddle = _TWIDDLES.get(n)
+    if twiddle is None:  # (a few sizes: 32, 64, … points a stretch)
+        twiddle = _TWIDDLES[n] = np.exp(-0.5j * np.pi * np.arange(n) / n)
+    shaped = twiddle.reshape((n,) + (1,) * (values.ndim - 1))
+    coef: FloatArray = (2.0 / n) * np.real(shaped * np.fft.fft(v, axis=0))
     coef[0] /= 2.0
     return coef
+
+
+_TWIDDLES: dict[int, NDArray[np.complex128]] = {}
+"""The FFT's twiddle factors of :func:`_cheb_coefficients` by size (read, never written)."""
 
 
 def _chebyshev_sum(coef: FloatArray, x: FloatArray) -> FloatArray:
