@@ -546,6 +546,9 @@ class _EventSpec:
     value: float = math.nan
 
 
+_STALL, _PATH_END, _MEET = _EventSpec("stall"), _EventSpec("path_end"), _EventSpec("meet")
+
+
 class _Events:
     """All event functions of one piece, evaluated together (vectorized over states)."""
 
@@ -575,10 +578,10 @@ class _Events:
             made = _ROW_EVENTS[key] = self._row_specs(limits, active)
         row_specs, self.rows, self.sides, self.vrows, self.vsides, self.row_codes = made
         specs = list(row_specs)
-        specs.append(_EventSpec("stall"))
-        specs.append(_EventSpec("path_end"))
+        specs.append(_STALL)
+        specs.append(_PATH_END)
         if meet is not None:
-            specs.append(_EventSpec("meet"))
+            specs.append(_MEET)
         if breakpoint is not None:
             specs.append(_EventSpec("breakpoint", value=breakpoint))
         self.specs = specs

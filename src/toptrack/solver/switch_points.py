@@ -795,7 +795,11 @@ class _RootValues:
 
 def _rows_at(co: Coefficients, points: slice) -> Coefficients:
     """The coefficients of ``co`` at some of its points."""
-    return Coefficients(*(getattr(co, f.name)[points] for f in fields(co)))
+    return Coefficients(*(getattr(co, name)[points] for name in _FIELDS))
+
+
+_FIELDS = tuple(f.name for f in fields(Coefficients))
+"""The fields of :class:`Coefficients`, in order (``dataclasses.fields`` costs ~5 µs a call)."""
 
 
 def _singular_points(
