@@ -292,10 +292,13 @@ class Curve:
         if fast is not False:  # (all of it compiled: the cached arrays, one call)
             compiled, keys_c, increasing_c, slack_c, packed_c = fast
             sigma = np.asarray(s, dtype=float) - self.origin
-            flat = np.ascontiguousarray(sigma.reshape(-1))
+            one_d = sigma.ndim == 1  # (then a new contiguous array: no reshaping)
+            flat = sigma if one_d else np.ascontiguousarray(sigma.reshape(-1))
             t_c, v_c = np.empty(flat.size), np.empty(flat.size)
             i_c = np.empty(flat.size, dtype=np.int64)
             compiled(keys_c, increasing_c, slack_c, *packed_c, flat, t_c, v_c, i_c)
+            if one_d:
+                return t_c, v_c, i_c
             shape = sigma.shape if sigma.ndim else (1,)
             return t_c.reshape(shape), v_c.reshape(shape), i_c.reshape(shape)
         sigma = np.atleast_1d(np.asarray(s, dtype=float)) - self.origin
@@ -322,6 +325,23 @@ class Curve:
             t_out[mask], v_out[mask] = _invert(steps[int(i)], sigma[mask])
             i_out[mask] = i
         return t_out, v_out, i_out
+
+    def point(self, s: float) -> tuple[float, float]:
+        """Time and velocity where the curve passes the one path parameter ``s`` (``nan``
+        where it does not reach): :meth:`locate` at one point, without its array handling
+        where the inversion is compiled (the same arithmetic, bitwise: ``σ = s − origin``
+        and one call of the compiled inversion)."""
+        fast = self._fast if self._fast is not None else self._make_fast()
+        if fast is False:
+            t, v, _ = self.locate(np.array([s]))
+            return float(t[0]), float(v[0])
+        compiled, keys_c, increasing_c, slack_c, packed_c = fast
+        t_c, v_c = np.empty(1), np.empty(1)
+        compiled(
+            keys_c, increasing_c, slack_c, *packed_c, np.array([float(s) - self.origin]),
+            t_c, v_c, np.empty(1, dtype=np.int64),
+        )  # fmt: skip
+        return float(t_c[0]), float(v_c[0])
 
     def compiled_locate(self) -> bool:
         """Whether :meth:`locate` inverts the steps compiled, point by point (its values at

@@ -610,7 +610,7 @@ def _above(p: SwitchPoint, curves: list[Curve], margin: float = 1e-6, reach: flo
             continue
         lo, hi = c.s_range()
         if lo - reach <= p.s <= hi + reach:
-            upper = float(c.velocity_at(p.s)[0])
+            upper = c.point(p.s)[1]
             if p.sd > upper * (1 + margin):
                 return True
     return False
@@ -734,7 +734,7 @@ def _envelope(
     def velocity(idx: int, x: float) -> float:
         """``ṡ`` of curve ``idx`` at ``x``, taken on its span (it covers it to round-off)."""
         lo, hi = spans[idx]
-        return float(curves[idx].velocity_at(np.array([min(max(x, lo), hi)]))[0])
+        return curves[idx].point(min(max(x, lo), hi))[1]
 
     # the lowest covering curve at each interval's midpoint wins it (the first one on ties)
     for _round in range(8):
@@ -823,8 +823,7 @@ class _Gap:
         self.a, self.b = a, b
 
     def __call__(self, x: float) -> float:
-        at = np.array([x])
-        return float(self.a.velocity_at(at)[0] - self.b.velocity_at(at)[0])
+        return self.a.point(x)[1] - self.b.point(x)[1]
 
 
 def _assemble(
@@ -1001,8 +1000,7 @@ class _Located:
         hit = self.found.get(idx, {}).get(s)
         if hit is not None:
             return hit
-        t, v, _ = self.curves[idx].locate(np.array([s]))
-        return float(t[0]), float(v[0])
+        return self.curves[idx].point(s)
 
     def time(self, idx: int, s: float) -> float:
         return self._at(idx, s)[0]
@@ -1046,7 +1044,7 @@ def _active_name(limits: ProjectedLimits, curve: Curve) -> str | None:
 
 
 def _binding_label(limits: ProjectedLimits, curve: Curve, s: float) -> str:
-    t = float(curve.locate(np.array([s]))[0][0])
+    t = curve.point(s)[0]
     active = _active_at(curve, t)
     if active.row < 0:
         return "the limits"
