@@ -844,11 +844,23 @@ def _singular_points(
     if bps.size:  # a row whose inertia changes sign across a knot (q′_j = 0 there)
         around = safe_evaluate(limits, np.concatenate([bps - h, bps + h]))
         a_lo, a_hi = around.a[: bps.size], around.a[bps.size :]
+    # every row's exact zeros on the grid, its sign changes between grid points that are
+    # more than noise, and its sign changes across a knot, as (point, row) masks at once
+    # (elementwise: the same as row by row)
+    zeros = a_grid[1:-1] == 0
+    sign = np.sign(a_grid)
+    changes = (sign[:-1] * sign[1:] < 0) & (np.maximum(usage[:-1], usage[1:]) > noise)
+    if bps.size:
+        flips = np.sign(a_lo) * np.sign(a_hi) < 0
+        big = np.maximum(np.abs(a_lo), np.abs(a_hi)) / np.maximum(bound, 1e-300)
+        knot_flips = flips & (big > noise)
+    busy = np.any(zeros, axis=0) | np.any(changes, axis=0)
+    if bps.size:
+        busy |= np.any(knot_flips, axis=0)
     per_row: list[tuple[int, list[float], list[float]]] = []
-    for k in range(limits.m):
-        a = a_grid[:, k]
-        roots = [float(x) for x in grid[1:-1][a[1:-1] == 0]]  # exact zeros on the grid
-        crossings = np.nonzero(np.sign(a[:-1]) * np.sign(a[1:]) < 0)[0]
+    for k in np.nonzero(busy)[0].tolist():
+        roots = [float(x) for x in grid[1:-1][zeros[:, k]]]  # exact zeros on the grid
+        crossings: list[int] = np.nonzero(changes[:, k])[0].tolist()
 
         def a_k(x: float, k: int = k) -> float:
             if kernel is not None and kernel.edges[0] <= x <= kernel.edges[-1]:
@@ -860,14 +872,12 @@ def _singular_points(
 
         off_knot = [
             _column_root(kernel, cols[k] if kernel is not None else None, a_k, i, grid, length)
-            for i in crossings[np.maximum(usage[:-1, k], usage[1:, k])[crossings] > noise]
+            for i in crossings
         ]
         roots += off_knot
         at_knots: list[float] = []
         if bps.size:
-            flips = np.sign(a_lo[:, k]) * np.sign(a_hi[:, k]) < 0
-            big = np.maximum(np.abs(a_lo[:, k]), np.abs(a_hi[:, k])) / max(bound[k], 1e-300)
-            at_knots = [float(x) for x in bps[flips & (big > noise)]]
+            at_knots = [float(x) for x in bps[knot_flips[:, k]]]
             roots += at_knots  # (after the roots beside knots: see below)
         per_row.append((k, roots, at_knots))
     # the MVC and the coefficients beside each root, for all rows' roots at once
