@@ -969,6 +969,7 @@ def find_switch_points(
     grid = grid[~np.isin(grid, bps)]
     grid = grid[(grid >= s_start) & (grid <= s_end)]
     prof = _profile_reusing(limits, grid, known)
+    prof_value = prof.value  # (the MVC on the grid: made once, not per deferred candidate)
     out: list[SwitchPoint] = []
     h = 1e-6 * length
 
@@ -1019,7 +1020,7 @@ def find_switch_points(
             if x is not None:
                 add(x, kind, detail)
             return
-        ends = prof.value[i : i + 2]
+        ends = prof_value[i : i + 2]
         low = math.nan if np.any(np.isnan(ends)) else float(np.min(ends))  # (NaN: located)
         deferred.append(Deferred(kind, float(grid[i]), float(grid[i + 1]), low, resolve))
 
