@@ -746,11 +746,12 @@ def test_compiled_initial_active_is_the_python_decision(
     robot: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """``curves.initial_active`` answers from ``kernel.start_active`` where the curve starts
-    on a second-order row: at random points, on the breakpoints and the path's ends, from
-    rest to above the MVC — and at the MVC within a few ulps, where the round-off allowance
-    of the admissible interval (``_bounds_noise``) decides — and on the velocity-limit
-    curve, for both modes and directions, the active row (or the reason there is none) is
-    the Python function's (the independent form: with the compiled answer switched off)."""
+    on a second-order row or cannot start (the interval of s̈ empty): at random points, on
+    the breakpoints and the path's ends, from rest to above the MVC — and at the MVC within
+    a few ulps, where the round-off allowance of the admissible interval (``_bounds_noise``)
+    decides — and on the velocity-limit curve, for both modes and directions, the active row
+    (or the reason there is none) is the Python function's (the independent form: with the
+    compiled answer switched off)."""
     from toptrack.solver import curves
 
     system, path, rows_ = robot_spline(robot, 1)
@@ -763,7 +764,7 @@ def test_compiled_initial_active_is_the_python_decision(
     co = limits.evaluate(ss)
     mvc = rows.max_velocity(co)
     python_only = lambda *args: None  # noqa: E731
-    answered = decided = 0
+    answered = decided = empty = 0
     for i, s in enumerate(ss):
         acc_mvc, vlc = float(mvc.acceleration[i]), float(mvc.velocity[i])
         speeds = [0.0, 0.5 * acc_mvc, vlc, vlc * (1 - 1e-13), 2 * vlc]
@@ -772,9 +773,9 @@ def test_compiled_initial_active_is_the_python_decision(
             for mode in (curves.MAX, curves.MIN):
                 for direction in (1, -1):
                     fast = curves.initial_active(limits, float(s), sd, mode, direction)
-                    answered += (
-                        curves._initial_compiled(limits, float(s), sd, mode, direction) is not None
-                    )
+                    got = curves._initial_compiled(limits, float(s), sd, mode, direction)
+                    answered += got is not None
+                    empty += isinstance(got, str)
                     with monkeypatch.context() as mp:
                         mp.setattr(curves, "_initial_compiled", python_only)
                         slow = curves.initial_active(limits, float(s), sd, mode, direction)
@@ -782,6 +783,7 @@ def test_compiled_initial_active_is_the_python_decision(
                     decided += 1
     assert answered > decided // 3  # (the compiled answer is the common case)
     assert answered < decided  # (and the rest went to the Python function)
+    assert empty > 0  # (the compiled code says why where the interval is empty)
 
 
 def test_a_row_s_inertia_at_an_event_is_that_of_the_full_evaluation() -> None:
@@ -854,9 +856,9 @@ def test_compiled_initial_active_keeps_the_round_off_allowance_of_the_interval(
     point), an interval of s̈ that is empty by less than the rows' round-off over |a|
     (``curves._bounds_noise``) still starts a curve: on random such rows at states just above
     the MVC the compiled answer (``kernel.start_active``) is the Python function's, and the
-    allowance decides a good share of them: the compiled code answers many of those itself
-    (a smaller allowance would only send them to the Python function; a larger one would
-    answer where it says the interval is empty)."""
+    allowance decides a good share of them: the compiled code answers many of those with a
+    row (a smaller allowance would say the interval is empty there, as the Python function
+    would then; a larger one would answer with a row where it says the interval is empty)."""
     from toptrack.solver import curves
 
     rng = np.random.default_rng(5)
@@ -885,7 +887,7 @@ def test_compiled_initial_active_keeps_the_round_off_allowance_of_the_interval(
             for mode in (curves.MAX, curves.MIN):
                 fast = curves.initial_active(limits, 0.5, sd, mode, 1)  # type: ignore[arg-type]
                 compiled = curves._initial_compiled(limits, 0.5, sd, mode, 1)  # type: ignore[arg-type]
-                rescued += compiled is not None and up < low - floor
+                rescued += isinstance(compiled, curves.Active) and up < low - floor
                 with monkeypatch.context() as mp:
                     mp.setattr(curves, "_initial_compiled", python_only)
                     slow = curves.initial_active(limits, 0.5, sd, mode, 1)  # type: ignore[arg-type]

@@ -794,23 +794,38 @@ def _evaluating_kernel(limits: ProjectedLimits) -> Any:
 
 def _initial_compiled(
     limits: ProjectedLimits, s: float, sd: float, mode: int, direction: int
-) -> Active | None:
+) -> Active | str | None:
     """:func:`initial_active`'s answer from :func:`toptrack.solver.kernel.start_active` where
-    it is a second-order row at its bound, once the compiled kernel of ``limits`` exists
-    (the rows then come from it, as ``ChebyshevLimits.evaluate`` takes them); else ``None``."""
+    it is a second-order row at its bound, or why there is none where the interval of s̈ is
+    empty, once the compiled kernel of ``limits`` exists (the rows then come from it, as
+    ``ChebyshevLimits.evaluate`` takes them); else ``None``."""
     kernel = _evaluating_kernel(limits)
     if kernel is None:
         return None
     start_active = kernel_module().start_active
 
     out = np.empty(2, dtype=np.int64)
+    bounds = np.empty(2)
     compiled: Any = start_active
     found = compiled(
         kernel.edges, kernel.coef, kernel.ndeg, kernel.m, kernel.r, kernel.lo, kernel.hi,
         kernel.elo, kernel.ehi, kernel.knots(limits.breakpoints),
-        float(s), float(sd), int(mode == MAX), int(direction), out,
+        float(s), float(sd), int(mode == MAX), int(direction), out, bounds,
     )  # fmt: skip
+    if found == 2:
+        return _empty_interval(
+            limits.names, int(out[0]), float(bounds[0]), int(out[1]), float(bounds[1])
+        )
     return Active(int(out[0]), int(out[1])) if found else None
+
+
+def _empty_interval(names: list[str], ru: int, up: float, rl: int, lo: float) -> str:
+    """Why no curve starts where the interval of s̈ is empty: row ``ru`` allows s̈ ≤ ``up``,
+    row ``rl`` needs s̈ ≥ ``lo``."""
+    return (
+        f"no admissible acceleration: {names[ru]} allows s̈ ≤ {up:.6g} but "
+        f"{names[rl]} needs s̈ ≥ {lo:.6g}"
+    )
 
 
 def initial_active(
@@ -819,6 +834,8 @@ def initial_active(
     """The active row of a curve starting at ``(s, ṡ)``, or ``None`` with a reason.  On a
     breakpoint the coefficients are taken on the side the curve moves into."""
     fast = _initial_compiled(limits, s, sd, mode, direction)
+    if isinstance(fast, str):
+        return None, fast
     if fast is not None:
         return fast, ""
     if np.any(limits.breakpoints == s):
@@ -831,11 +848,7 @@ def initial_active(
         return None, f"{names[k]} is out of its bounds whatever the acceleration"
     up, lo = float(bd.upper[0]), float(bd.lower[0])
     if up < lo - _bounds_noise(co, sd, bd):
-        ru, rl = int(bd.upper_row[0]), int(bd.lower_row[0])
-        return None, (
-            f"no admissible acceleration: {names[ru]} allows s̈ ≤ {up:.6g} but "
-            f"{names[rl]} needs s̈ ≥ {lo:.6g}"
-        )
+        return None, _empty_interval(names, int(bd.upper_row[0]), up, int(bd.lower_row[0]), lo)
     cap = float(co.velocity_cap()[0])
     if sd > 0 and sd >= cap * (1 - 16 * _NOISE):
         sdd_v = _binding_velocity(co, sd)[1]

@@ -2049,15 +2049,17 @@ def start_active(
     upper: int,
     direction: int,
     out: IntArray,
+    bounds: FloatArray,
 ) -> int:
     """``curves.initial_active`` compiled where its answer is the row bounding ``s̈`` at
-    ``(s, ṡ)`` (from above if ``upper``): 1 with ``out = (row, side)``, else 0 and the Python
-    function decides (no second-order row, a static violation, an empty interval of ``s̈``,
-    ``ṡ`` on the velocity-limit curve, an unbounded acceleration, or ``s`` beyond the
-    interpolants).  The same arithmetic: the rows of :func:`every_column` (those
-    ``ChebyshevLimits.evaluate`` returns once the kernel exists), :func:`bounds_one`, the
-    noise of ``curves._bounds_noise`` (``rows.row_noise`` of the two bounding rows) and
-    :func:`velocity_cap`."""
+    ``(s, ṡ)`` (from above if ``upper``): 1 with ``out = (row, side)``; 2 where the interval
+    of ``s̈`` is empty (beyond its round-off), with ``out`` = (the row of its upper bound, the
+    row of its lower one) and ``bounds`` = (upper, lower); else 0 and the Python function
+    decides (no second-order row, a static violation, ``ṡ`` on the velocity-limit curve, an
+    unbounded acceleration, or ``s`` beyond the interpolants).  The same arithmetic: the
+    rows of :func:`every_column` (those ``ChebyshevLimits.evaluate`` returns once the kernel
+    exists), :func:`bounds_one`, the noise of ``curves._bounds_noise`` (``rows.row_noise``
+    of the two bounding rows) and :func:`velocity_cap`."""
     if m == 0:
         return 0
     for i in range(breakpoints.size):
@@ -2099,7 +2101,11 @@ def start_active(
         if total > floor:
             noise = total
     if up < low - noise:
-        return 0
+        out[0] = out_i[0]
+        out[1] = out_i[2]
+        bounds[0] = up
+        bounds[1] = low
+        return 2
     cap = velocity_cap(co, m, r, elo, ehi)[0]
     if sd > 0.0 and sd >= cap * (1.0 - 16.0 * _NOISE):
         return 0
