@@ -97,7 +97,7 @@ _FIRST = 32
 """Chebyshev points a stretch's fit starts from (doubled until it converges)."""
 
 
-_CACHES = ("_kernel", "_sampling", "_structure")
+_CACHES = ("_kernel", "_sampling", "_structure", "_knots")
 """What the solver caches on a limits object (``toptrack.solver``): never copied from the
 exact object to its interpolated one."""
 

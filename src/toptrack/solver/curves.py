@@ -1150,6 +1150,9 @@ class _KernelStepper(_PieceStepper):
         # (shared by every piece with these events: read, never written — not made read-only,
         # which numba would compile its kernels again for)
         self.index, kinds, rows, sides, blank = arrays
+        # (the layout the arrays and meet_index below take: rows, stall, path end, then the
+        # meet and the breakpoint where there are)
+        assert len(ev.specs) == len(ev.row_codes[1]) + 2 + has_meet + has_knot
         values = blank.copy()
         if has_knot:  # (the last of them)
             values[-1] = ev.breakpoint

@@ -64,7 +64,7 @@ class Usage:
     """Whether the compiled kernel may be used."""
     budget: int | None = None
     """Numpy steps left before :class:`BudgetExceeded` (``None``: no limit)."""
-    enabled: bool | None = field(default=None, repr=False)
+    enabled: bool | None = field(default=None, repr=False, compare=False)
     """:func:`jit_enabled`'s answer inside the block, decided at its first call (the
     environment is read once a block: ~1 µs a lookup, ~70 lookups a solve)."""
 
@@ -85,7 +85,10 @@ _STATE: ContextVar[Usage | None] = ContextVar("toptrack_jit_usage", default=None
 @contextmanager
 def implementation(compiled: bool = True, budget: int | None = None) -> Iterator[Usage]:
     """Inside the block the compiled kernel is used only if ``compiled``; with ``budget``,
-    the ``budget + 1``-th numpy step raises :class:`BudgetExceeded`.  Yields the step counts."""
+    the ``budget + 1``-th numpy step raises :class:`BudgetExceeded`.  Yields the step counts.
+
+    ``TOPTRACK_NO_JIT`` is read once a block, at the first :func:`jit_enabled` inside it:
+    setting it within a block takes effect at the next block (each ``solve`` opens its own)."""
     usage = Usage(compiled=compiled, budget=budget)
     token = _STATE.set(usage)
     try:
@@ -96,7 +99,8 @@ def implementation(compiled: bool = True, budget: int | None = None) -> Iterator
 
 def jit_enabled() -> bool:
     """Whether the compiled kernel is used here: allowed by :func:`implementation`,
-    ``TOPTRACK_NO_JIT`` unset (or ``0``), and numba importable (imported by this check)."""
+    ``TOPTRACK_NO_JIT`` unset (or ``0``), and numba importable (imported by this check).
+    Inside an :func:`implementation` block the answer is that of its first call."""
     usage = _STATE.get()
     if usage is not None:
         if usage.enabled is None:

@@ -692,17 +692,14 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
 
 
 def _knot_list(limits: ProjectedLimits) -> list[float]:
-    """``limits.breakpoints`` as Python floats (cached on the array's identity)."""
+    """``limits.breakpoints`` as Python floats (cached on the limits object, for the array
+    it has: a solve's limits object is not changed while it runs)."""
     bps = limits.breakpoints
-    got = _KNOTS.get(id(bps))
-    if got is None or got[0] is not bps:  # (the array itself kept: ids recur)
-        if len(_KNOTS) >= 64:
-            _KNOTS.clear()
-        got = _KNOTS[id(bps)] = (bps, [float(x) for x in np.asarray(bps, dtype=float)])
-    return got[1]
-
-
-_KNOTS: dict[int, tuple[Any, list[float]]] = {}
+    got = limits.__dict__.get("_knots")
+    if got is None or got[0] is not bps:
+        got = limits.__dict__["_knots"] = (bps, [float(x) for x in np.asarray(bps, dtype=float)])
+    knots: list[float] = got[1]
+    return knots
 
 
 def _knot_of_root(
