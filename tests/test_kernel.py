@@ -1260,3 +1260,74 @@ def test_rest_flags_mark_where_rest_is_not_admissible() -> None:
         inadmissible = (bounds.lower > bounds.upper) | (bounds.static_violation > 0)
         np.testing.assert_array_equal(rest_suspects(ur5, s), inadmissible)
         assert (0 < inadmissible.sum() < s.size) if scale < 1 else not inadmissible.any()
+
+
+def test_rest_proved_admissible_from_the_coefficients_only_where_it_is() -> None:
+    """``Kernel.rest_safe`` (the dense search for the MVC's zeros skipped where the rows'
+    coefficients prove rest admissible): on a UR5 spline, every stretch is proved and the
+    full ``rest_flags`` finds no inadmissible point among 20,001 (independent: the compiled
+    flags of every point); at a tenth of the torques, every stretch holding a point the full
+    flags mark is unproved, and ``rest_suspects`` with the proof equals the full flags point
+    for point (so the infeasible answers of the dense search are unchanged)."""
+    from toptrack.solver.switch_points import rest_proved, rest_suspects
+
+    arm, spline, others = robot_spline("ur5", 0)
+    s = np.linspace(0.0, 1.0, 20_001)
+    for scale in (1.0, 0.1):
+        problem = toptrack.Problem(
+            arm, spline, [ForceLimit(arm.effort_limits * scale), *others[1:]]
+        )
+        ur5 = ChebyshevLimits(problem.projected_limits())
+        k = kernel.Kernel.create(ur5)
+        assert k is not None
+        ur5.__dict__["_kernel"] = k
+        full = np.empty(s.size, dtype=np.int64)
+        kernel.rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, s, full)
+        safe = k.rest_safe()
+        where = np.clip(np.searchsorted(k.edges, s, side="right") - 1, 0, safe.size - 1)
+        assert not np.any(full[safe[where]]), "a point marked on a stretch proved safe"
+        np.testing.assert_array_equal(rest_suspects(ur5, s), full != 0)
+        if scale == 1.0:
+            assert safe.all() and rest_proved(ur5, 0.0, 1.0) and not full.any()
+        else:
+            assert full.any() and not safe.all() and not rest_proved(ur5, 0.0, 1.0)
+
+
+def test_no_cusp_proof_holds_only_where_the_search_finds_none(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``switch_points._no_cusp_proved`` (the cusp search skipped where the interpolants of
+    q′ prove that no coordinate set vanishes together): on 2–4-joint random arms through
+    random waypoints, cubic and PCHIP, the full search (the proof disabled) finds a cusp on
+    none of the paths proved, and the proof holds on every path where the full search
+    finds none (of the 25 paths that make problems, 10 have PCHIP cusps at knots; the proof
+    holds on the other 15, the UR5 and Panda splines among them)."""
+    from toptrack.solver import switch_points
+
+    proved = found = 0
+    cases = []
+    for n in (2, 3, 4):
+        for seed in range(4):
+            system, lim = random_arm(n, seed)
+            wp = np.random.default_rng(100 + seed).uniform(-1.0, 1.0, (5, n))
+            for interp in ("cubic", "pchip"):
+                path = SplinePath(wp, interpolation=interp)
+                cases.append((system, path, [ForceLimit(lim["torque"])]))
+    for robot in ("ur5", "panda"):
+        cases.append(robot_spline(robot, 0))
+    prove = switch_points._no_cusp_proved
+    for system, path, limits_ in cases:
+        try:
+            problem = toptrack.Problem(system, path, limits_)
+        except toptrack.InputError:  # (a PCHIP end slope of zero: not a path to solve)
+            continue
+        limits = ChebyshevLimits(problem.projected_limits())
+        proof = prove(limits, path.s_start, path.s_end)
+        with monkeypatch.context() as patch:
+            patch.setattr(switch_points, "_no_cusp_proved", lambda *args: False)
+            cusps = switch_points.find_cusps(limits, path.s_start, path.s_end)
+        assert not (proof and cusps), (path, cusps)
+        assert proof or cusps, "a cusp-free path not proved"
+        proved += proof
+        found += bool(cusps)
+    assert proved >= 12 and found >= 8  # (measured: 15 and 10)

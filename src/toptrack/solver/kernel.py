@@ -3037,6 +3037,34 @@ class Kernel:
             self._memo[key] = got
         return got
 
+    def rest_safe(self) -> NDArray[np.bool_]:
+        """Per stretch, whether rest (ṡ = 0, s̈ = 0) is admissible everywhere on it, proved
+        from the Chebyshev coefficients alone: every second-order row's ``c`` (its value at
+        rest) stays strictly inside its bounds, as ``|Σ c_j T_j(x) − c_0| ≤ Σ_{j≥1} |c_j|``
+        on ``|x| ≤ 1``, with room ``1e-10·(|c_0| + Σ|c_j|)`` for the round-off of the
+        evaluation (Clenshaw's error is ≲ n²ε of that sum; n ≤ 256).  Where it holds,
+        :func:`rest_flags` is 0 at every point of the stretch: ``s̈ = 0`` is inside every
+        row's interval ``(B − c)/a`` (or ``c`` is inside the bounds where ``a = 0``), with
+        every coefficient finite — so the dense search of the MVC's zeros need not evaluate
+        the rows there."""
+        key = ("rest_safe",)
+        got: NDArray[np.bool_] | None = self._memo.get(key)
+        if got is None:
+            m = self.m
+            got = np.zeros(self.ndeg.size, dtype=bool)
+            for k, n in enumerate(self.ndeg.tolist()):
+                block = self.coef[k, :n, : 3 * m]
+                if not np.all(np.isfinite(block)):
+                    continue
+                c = block[:, 2 * m : 3 * m]
+                centre = c[0]
+                spread = np.sum(np.abs(c[1:]), axis=0)
+                room = 1e-10 * (np.abs(centre) + spread)
+                inside = (centre - spread - room > self.lo) & (centre + spread + room < self.hi)
+                got[k] = bool(np.all(inside) and np.all(np.isfinite(spread)))
+            self._memo[key] = got
+        return got
+
     def column(self, k: int) -> IntArray:
         """The column ``k`` alone, as the compiled functions of some columns take it."""
         key = ("column", k)

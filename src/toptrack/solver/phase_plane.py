@@ -58,6 +58,7 @@ from .switch_points import (
     find_cusps,
     find_switch_points,
     rank,
+    rest_proved,
     rest_suspects,
     sampling,
 )
@@ -257,9 +258,10 @@ def solve_phase_plane(
     # and on the denser sampling of the MVC's zeros, where rest may not be admissible (the
     # MVC computed only there and just before: a smooth bump of a row that just crosses its
     # bound makes a zone as narrow as it likes, which the curves' steps pass over)
-    dense = off_cusps(sampling(limits, s_start, s_end, dense=True))
-    if dense.size > grid.size:
-        stops.append(_suspected_zero(limits, dense, at))
+    if not rest_proved(limits, s_start, s_end):  # (else no point of it is suspect)
+        dense = off_cusps(sampling(limits, s_start, s_end, dense=True))
+        if dense.size > grid.size:
+            stops.append(_suspected_zero(limits, dense, at))
     zeros = [x for x in stops if x is not None]
     if zeros:  # (the first along the path)
         return min(zeros, key=lambda x: x.location or 0.0)

@@ -44,6 +44,7 @@ __all__ = [
     "cusp_blocked",
     "find_cusps",
     "find_switch_points",
+    "rest_proved",
     "rest_suspects",
     "sampling",
 ]
@@ -222,11 +223,35 @@ def rest_suspects(limits: ProjectedLimits, s: FloatArray) -> NDArray[np.bool_]:
         rest_flags = kernel_module().rest_flags
 
         k = kernel
-        out = np.empty(ss.size, dtype=np.int64)
-        rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, out)
+        out = np.zeros(ss.size, dtype=np.int64)
+        # (only on the stretches where rest is not proved admissible, Kernel.rest_safe: the
+        # flags are 0 on the others; each point is flagged alone, as in one call for all)
+        safe = k.rest_safe()
+        if np.all(safe):
+            none: NDArray[np.bool_] = out != 0
+            return none
+        where = np.clip(np.searchsorted(k.edges, ss, side="right") - 1, 0, safe.size - 1)
+        todo = ~safe[where]  # (the stretch of each point as kernel.stretch finds it)
+        if np.all(todo):
+            rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, out)
+        elif np.any(todo):
+            part = np.empty(int(np.count_nonzero(todo)), dtype=np.int64)
+            rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss[todo], part)
+            out[todo] = part
         flags: NDArray[np.bool_] = out != 0
         return flags
     return np.asarray(~(boundary_profile(limits, ss).value > 0))
+
+
+def rest_proved(limits: ProjectedLimits, s_start: float, s_end: float) -> bool:
+    """Whether rest is proved admissible on all of ``[s_start, s_end]`` from the compiled
+    kernel's coefficients (:meth:`toptrack.solver.kernel.Kernel.rest_safe` on every
+    stretch): :func:`rest_suspects` is then empty on any points there, and the dense
+    sampling need not be made."""
+    kernel = compiled_kernel(limits)
+    if kernel is None or not kernel.edges[0] <= s_start <= s_end <= kernel.edges[-1]:
+        return False
+    return bool(np.all(kernel.rest_safe()))
 
 
 def _profile_reusing(limits: ProjectedLimits, s: FloatArray, known: _Profile | None) -> _Profile:
@@ -631,6 +656,8 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
     found on a sampling that includes the breakpoints and refined by Brent's method."""
 
     length = s_end - s_start
+    if _no_cusp_proved(limits, s_start, s_end):
+        return []
     grid = np.unique(np.concatenate([sampling(limits, s_start, s_end), limits.breakpoints]))
     grid = grid[(grid >= s_start) & (grid <= s_end)]
     direct: Callable[[FloatArray], FloatArray] = lambda x: limits.path.evaluate(x)[1]  # noqa: E731
@@ -689,6 +716,85 @@ def find_cusps(limits: ProjectedLimits, s_start: float, s_end: float) -> list[fl
         if np.all(tangent <= 1e-9 * scale):
             out.append(x)
     return out
+
+
+_CUSP_CELLS = 16
+"""Cells of each stretch on which :func:`_no_cusp_proved` bounds the path's tangent."""
+_CUSP_SPLITS = 8
+"""Times the cells not proved are halved (at most :data:`_CUSP_CELLS` of them at a time)."""
+
+
+def _no_cusp_proved(limits: ProjectedLimits, s_start: float, s_end: float) -> bool:
+    """Whether the solver's interpolants of ``q′`` (:class:`ChebyshevLimits`) prove that no
+    cusp lies on ``[s_start, s_end]``: on each of :data:`_CUSP_CELLS` cells of every stretch
+    some coordinate's ``|q′_j|`` stays above ``1e-6·S_j + 1e-9·max S`` (``S_j = Σ_i |c_ij|``
+    over the stretches bounds ``|q′_j|`` on the path) — its value at the cell's centre less
+    the half-width times ``Σ_i i² |c_ij|`` (Markov's bound of ``T_i′``), and less room for the
+    round-off of that value.  :func:`find_cusps` returns only points where the path's own
+    ``|q′_j|`` is at most ``1e-9`` of its largest sample, in every coordinate (the fit's
+    error, ~1e-14 of ``max S``, is far below the margin), so then it finds none, and its
+    sampling need not be made."""
+    stretches = getattr(limits, "stretches", None)
+    n_rows = getattr(limits, "n_rows", None)
+    if not stretches or n_rows is None or any(st.coef is None for st in stretches):
+        return False
+    if not (stretches[0].lo <= s_start and s_end <= stretches[-1].hi):
+        return False
+    width = stretches[0].coef.shape[1] - n_rows
+    degree = max(st.coef.shape[0] for st in stretches)
+    if width <= 0:
+        return False
+    c = np.zeros((len(stretches), degree, width))  # (every stretch's q′ series, padded)
+    for k, st in enumerate(stretches):
+        c[k, : st.coef.shape[0]] = st.coef[:, n_rows:]
+    if not np.all(np.isfinite(c)):
+        return False
+    magnitude = np.abs(c)
+    size = magnitude.sum(axis=1)  # (stretch, j): a bound of |q′_j| on the stretch
+    top = size.max(axis=0)  # (S_j)
+    biggest = float(top.max())
+    if not biggest > 0:
+        return False
+    floor = 1e-6 * top + 1e-9 * biggest
+    order = np.arange(degree, dtype=float)
+    slope = (order * order) @ magnitude  # (stretch, j): a bound of |dq′_j/dx|
+    room = 1e-12 * size
+    half = 1.0 / _CUSP_CELLS
+    low = np.abs(_cusp_basis(degree) @ c)  # (stretch, cell, j)
+    low -= (half * slope + room)[:, None, :]
+    k_left, p_left = np.nonzero(~(low > floor).any(axis=2))
+    if not k_left.size:
+        return True
+    # (the cells not proved are halved, a few times, at most _CUSP_CELLS of them at once)
+    ks = k_left
+    centres = -1.0 + half * (2 * p_left + 1)
+    for _ in range(_CUSP_SPLITS):
+        half *= 0.5
+        ks = np.concatenate([ks, ks])
+        centres = np.concatenate([centres - half, centres + half])
+        cell = np.cos(np.multiply.outer(np.arccos(centres), order))  # (cells, degree)
+        value = np.abs(np.einsum("pi,pij->pj", cell, c[ks]))
+        keep = ~np.any(value - (half * slope[ks] + room[ks]) > floor, axis=1)
+        ks, centres = ks[keep], centres[keep]
+        if not ks.size:
+            return True
+        if ks.size > _CUSP_CELLS:
+            return False
+    return False
+
+
+def _cusp_basis(degree: int) -> FloatArray:
+    """``T_i`` at the centres of :func:`_no_cusp_proved`'s first cells (cached by degree)."""
+    got = _CUSP_BASES.get(degree)
+    if got is None:
+        centres = -1.0 + (2 * np.arange(_CUSP_CELLS) + 1) / _CUSP_CELLS
+        got = np.cos(np.multiply.outer(np.arccos(centres), np.arange(degree, dtype=float)))
+        _CUSP_BASES[degree] = got
+    return got
+
+
+_CUSP_BASES: dict[int, FloatArray] = {}
+"""The first cells' basis by degree (read, never written after it is made)."""
 
 
 def _knot_list(limits: ProjectedLimits) -> list[float]:
