@@ -159,8 +159,7 @@ class ChebyshevLimits(ProjectedLimits):
         self._groups = len(index)
         self._local = np.array([g[0] in ("a", "b", "d", "e", "ed") for g in groups])
         self.stretches: list[_Stretch] = []
-        for (lo, hi), values in zip(spans, first, strict=True):
-            self._fit(lo, hi, max_splits, values)
+        self._fit_first(spans, first, max_splits)
         self._edges = np.array([st.lo for st in self.stretches] + [s1])
         self.direct_points = 0  # evaluations that went to the exact coefficients
         self._bounds: dict[int, tuple[FloatArray, ...]] = {}
@@ -190,11 +189,76 @@ class ChebyshevLimits(ProjectedLimits):
         values = np.concatenate([self._columns(co), dq], axis=1)
         return [values[i * n : (i + 1) * n] for i in range(len(spans))]
 
-    def _fit(self, lo: float, hi: float, splits: int, values: FloatArray | None = None) -> None:
-        """Fit ``[lo, hi]`` from ``_FIRST`` points up (``values``: those samples, if taken)."""
-        n = _FIRST
+    def _scales(self, values: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Each column's convergence scales for samples ``values`` (``(…, n, columns)``):
+        at the stretch's scale (``strict``) and at the path's (``path_scale``)."""
         eps64 = 64 * np.finfo(float).eps
-        previous: FloatArray | None = None  # the tails at half the degree
+        own = np.max(np.abs(values), axis=-2)
+        lead = own.shape[:-1]
+        here = np.zeros((*lead, self._groups))  # the largest column of each group here
+        index: Any = (..., self._group)  # (every leading index, each column's group)
+        np.maximum.at(here, index, own)
+        big = np.where(self._local, here[..., self._group], self._big)
+        strict = self.tol * np.maximum(own, 1e-3 * big) + eps64 * big
+        path_scale = self.tol * np.maximum(own, 1e-3 * self._big) + eps64 * self._big
+        return strict, path_scale
+
+    def _fit_first(
+        self, spans: list[tuple[float, float]], first: list[FloatArray], splits: int
+    ) -> None:
+        """Fit every span from its ``_FIRST`` samples ``first`` — the transforms and the
+        convergence tests of all spans at once (elementwise, so the values and decisions of
+        one span at a time) — and the spans that need more points on, one at a time."""
+        finite = [bool(np.all(np.isfinite(v))) for v in first]
+        good = [k for k, ok in enumerate(finite) if ok]
+        if len(good) < 2:
+            for (lo, hi), values in zip(spans, first, strict=True):
+                self._fit(lo, hi, splits, values)
+            return
+        values = np.stack([first[k] for k in good])  # (span, n, columns)
+        coef = _cheb_coefficients(np.moveaxis(values, 0, 1))  # (n, span, columns)
+        strict, path_scale = self._scales(values)
+        tail = np.max(np.abs(coef[-4:]), axis=0)
+        ok = np.all(tail <= strict, axis=1)
+        done = dict(zip(good, range(len(good)), strict=True))
+        for k, (lo, hi) in enumerate(spans):
+            i = done.get(k)
+            if i is None:
+                self.stretches.append(_Stretch(lo, hi, None))
+            elif ok[i]:
+                self._converged(lo, hi, coef[:, i], strict[i], path_scale[i], tail[i])
+            elif self.max_degree < 2 * _FIRST:  # (as _fit does after its first points)
+                self._split(lo, hi, splits)
+            else:
+                self._fit(lo, hi, splits, None, 2 * _FIRST, tail[i])
+
+    def _converged(
+        self,
+        lo: float,
+        hi: float,
+        coef: FloatArray,
+        strict: FloatArray,
+        path_scale: FloatArray,
+        tail: FloatArray,
+    ) -> None:
+        """The stretch ``[lo, hi]`` with the converged series ``coef``, its trailing
+        round-off coefficients dropped."""
+        bound = np.where(tail <= strict, strict, path_scale)
+        size = np.abs(coef) > 1e-2 * bound
+        keep = int(np.max(np.nonzero(np.any(size, axis=1))[0], initial=0)) + 1
+        self.stretches.append(_Stretch(lo, hi, coef[:keep].copy()))
+
+    def _fit(
+        self,
+        lo: float,
+        hi: float,
+        splits: int,
+        values: FloatArray | None = None,
+        n: int = _FIRST,
+        previous: FloatArray | None = None,
+    ) -> None:
+        """Fit ``[lo, hi]`` from ``n`` points up (``values``: those samples, if taken;
+        ``previous``: the tails at half of ``n``, if that was tried)."""
         while True:
             if values is None:
                 values = self._sample(lo, hi, n)
@@ -202,12 +266,7 @@ class ChebyshevLimits(ProjectedLimits):
                 self.stretches.append(_Stretch(lo, hi, None))
                 return
             coef = _cheb_coefficients(values)
-            own = np.max(np.abs(values), axis=0)
-            here = np.zeros(self._groups)  # the largest column of each group here
-            np.maximum.at(here, self._group, own)
-            big = np.where(self._local, here[self._group], self._big)
-            strict = self.tol * np.maximum(own, 1e-3 * big) + eps64 * big
-            path_scale = self.tol * np.maximum(own, 1e-3 * self._big) + eps64 * self._big
+            strict, path_scale = self._scales(values)
             tail = np.max(np.abs(coef[-4:]), axis=0)
             # a column is converged at the stretch's scale, or at the path's where its tail
             # stopped falling as the degree doubled: that is round-off of its evaluation,
@@ -217,17 +276,17 @@ class ChebyshevLimits(ProjectedLimits):
             if previous is not None:
                 ok |= (tail <= path_scale) & (4 * tail >= previous)
             if np.all(ok):
-                bound = np.where(tail <= strict, strict, path_scale)
-                # drop the trailing round-off coefficients
-                size = np.abs(coef) > 1e-2 * bound
-                keep = int(np.max(np.nonzero(np.any(size, axis=1))[0], initial=0)) + 1
-                self.stretches.append(_Stretch(lo, hi, coef[:keep].copy()))
+                self._converged(lo, hi, coef, strict, path_scale, tail)
                 return
             if 2 * n > self.max_degree:
                 break
             previous = tail
             n *= 2
             values = None
+        self._split(lo, hi, splits)
+
+    def _split(self, lo: float, hi: float, splits: int) -> None:
+        """``[lo, hi]`` did not converge: its halves fitted, or it is evaluated directly."""
         if splits > 0:
             mid = 0.5 * (lo + hi)
             self._fit(lo, mid, splits - 1)

@@ -3051,17 +3051,14 @@ class Kernel:
         got: NDArray[np.bool_] | None = self._memo.get(key)
         if got is None:
             m = self.m
-            got = np.zeros(self.ndeg.size, dtype=bool)
-            for k, n in enumerate(self.ndeg.tolist()):
-                block = self.coef[k, :n, : 3 * m]
-                if not np.all(np.isfinite(block)):
-                    continue
-                c = block[:, 2 * m : 3 * m]
-                centre = c[0]
-                spread = np.sum(np.abs(c[1:]), axis=0)
-                room = 1e-10 * (np.abs(centre) + spread)
-                inside = (centre - spread - room > self.lo) & (centre + spread + room < self.hi)
-                got[k] = bool(np.all(inside) and np.all(np.isfinite(spread)))
+            # (every stretch at once: the rows past a stretch's ndeg are zeros)
+            finite = np.isfinite(self.coef[:, :, : 3 * m]).all(axis=(1, 2))
+            c = self.coef[:, :, 2 * m : 3 * m]
+            centre = c[:, 0]
+            spread = np.abs(c[:, 1:]).sum(axis=1)
+            room = 1e-10 * (np.abs(centre) + spread)
+            inside = (centre - spread - room > self.lo) & (centre + spread + room < self.hi)
+            got = finite & inside.all(axis=1)
             self._memo[key] = got
         return got
 
