@@ -530,6 +530,7 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
         y1 = step.piece.restep(step.y0, h)
         buf, kk = np.empty(4), np.empty((16, 2))
         f0 = kernel.accel(*args, *y0, buf)
+        kk[0] = y0[1], f0  # (the re-steps' first stage, as the step leaves it)
         exact, herm = np.empty((2, 17)), np.empty((2, 17))
         kernel.rk_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), exact)
         kernel.hermite_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), f0, herm, buf, kk)

@@ -89,7 +89,8 @@ _ORDER = VERNER98.order
 _MARGIN = 1.0 / 16.0  # extrapolation allowed beyond the path's ends, in stretch lengths
 # interior points of the Hermite continuous extension (Chebyshev–Lobatto points of degree 4)
 _HERMITE_THETA = 0.5 - 0.5 * np.cos(np.pi * np.arange(1, 4) / 4.0)
-_HERMITE_EVALS = _HERMITE_THETA.size * (VERNER98.b.size + 1) + 1  # re-steps, then f at the ends
+# (re-steps from the step's first stage, then f at their ends, and at the step's end)
+_HERMITE_EVALS = _HERMITE_THETA.size * VERNER98.b.size + 1
 # on the Hermite anchors an event function (or a crossing) within this many rtol of its size
 # on the step is decided on the exact re-steps (the anchors differ by ≲ 0.1 of the error scale)
 _SUSPECT = 16.0
@@ -564,10 +565,13 @@ def rk(
     out: FloatArray,
     buf: FloatArray,
     kk: FloatArray,
+    first: int,
 ) -> None:
-    """One Verner 9(8) step from ``(σ, ṡ) = (ys, yv)``: ``out = (σ₁, ṡ₁, err_σ, err_ṡ)``."""
+    """One Verner 9(8) step from ``(σ, ṡ) = (ys, yv)``: ``out = (σ₁, ṡ₁, err_σ, err_ṡ)``.
+    ``first = 1``: ``kk[0]`` already holds the first stage, ``(ṡ, s̈)`` at the start (it does
+    not depend on ``h``: a re-step from the same state, the same values bitwise)."""
     stages = tab_b.size
-    for i in range(stages):
+    for i in range(first, stages):
         ss = 0.0
         sv = 0.0
         for j in range(i):
@@ -635,6 +639,7 @@ def rk_nodes(
             res,
             buf,
             kk,
+            0 if j == 1 else 1,  # (the first stage once: the same start for every re-step)
         )
         out[0, j] = res[0]
         out[1, j] = res[1]
@@ -989,8 +994,9 @@ def step_scan(
             res,
             buf,
             kk,
+            0 if evals == 0 else 1,  # (a retry starts where the first try did)
         )
-        evals += tab_b.size
+        evals += tab_b.size if evals == 0 else tab_b.size - 1
         if not (
             math.isfinite(res[0])
             and math.isfinite(res[1])
@@ -1033,7 +1039,7 @@ def step_scan(
             edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
             node,
         )  # fmt: skip
-        evals += (cheb.size - 2) * tab_b.size
+        evals += (cheb.size - 2) * (tab_b.size - 1) + 1
         result[7] = 1.0
         scan_events(
             edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
@@ -1155,7 +1161,8 @@ def hermite_nodes(
 ) -> None:
     """The continuous extension's anchors from the Hermite interpolant (degree 9) of the
     values and derivatives at θ = 0, ``_HERMITE_THETA`` and 1: the step's ends, re-steps to
-    the three interior points (``kk`` is overwritten), ``f0`` = s̈ at the start.
+    the three interior points (from the step's first stage, which ``kk[0]`` must hold:
+    ``(ṡ, f0)``; the rest of ``kk`` is overwritten), ``f0`` = s̈ at the start.
 
     Its error is of the step's order (9): on the solver's event-free steps it is within
     ~0.1 of the integrator's error scale ``atol + rtol·|y|`` (``tests/test_kernel.py``) of the
@@ -1177,7 +1184,7 @@ def hermite_nodes(
     for i in range(1, nh - 1):
         rk(
             edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv,
-            _HERMITE_THETA[i - 1] * h, res, buf, kk,
+            _HERMITE_THETA[i - 1] * h, res, buf, kk, 1,
         )  # fmt: skip
         val[0, i] = res[0]
         val[1, i] = res[1]
@@ -1294,7 +1301,7 @@ def run_steps(
                     edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv,
                     results[i, 0] - t, results[i, 1], results[i, 2], nodes[i],
                 )  # fmt: skip
-                results[i, 6] += (npt - 2) * tab_b.size
+                results[i, 6] += (npt - 2) * (tab_b.size - 1) + 1
                 results[i, 7] = 1.0
                 scan_events(
                     edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound,
@@ -1409,7 +1416,7 @@ def rk_restep(
 ) -> None:
     buf = np.empty(4)
     kk = np.empty((tab_b.size, 2))
-    rk(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, h, out, buf, kk)
+    rk(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, h, out, buf, kk, 0)
     if order_ == 1:  # (back onto the velocity limit the piece follows)
         out[1] = on_velocity_limit(
             edges, coef, ndeg, acols, bound, origin, wlo, whi, out[0], out[1], buf
@@ -3240,6 +3247,7 @@ class KernelPiece:
         kk = np.empty((_TAB_B.size, 2))
         args = self._rhs_args()
         f0 = accel(*args, float(y0[0]), float(y0[1]), buf)
+        kk[0, 0], kk[0, 1] = float(y0[1]), f0  # (the re-steps' first stage)
         hermite_nodes(
             *args, float(y0[0]), float(y0[1]), h, float(y1[0]), float(y1[1]), f0, out, buf, kk
         )
