@@ -1294,6 +1294,32 @@ def test_rest_proved_admissible_from_the_coefficients_only_where_it_is() -> None
             assert full.any() and not safe.all() and not rest_proved(ur5, 0.0, 1.0)
 
 
+def test_rest_proof_allows_for_the_position_rounding_past_a_stretch_end() -> None:
+    """At a stretch's ends a point's position ``x`` on it rounds past ±1 by up to
+    ~ε·|s|/width, where ``Σ c_j T_j(x)`` may exceed ``c_0 + Σ|c_j|``: on a stretch of width
+    5e-5 at s ≈ 1001 (x(hi) − 1 = 2.3e-9, computed) a row's ``c = 0.5 + 0.5x`` evaluates to
+    1 + 1.1e-9 at the upper end, past a bound 1.5e-10 above 1, and the compiled flags mark
+    the point; the proof must not hold there (the room for that rounding, δ·Σ j²|c_j|), and
+    it holds once the bound is 1e-6 above (a counterexample from a review, built so)."""
+    lo, hi = 1000.9780356080079, 1000.9780856088037
+    x_hi = (2.0 * hi - (lo + hi)) / (hi - lo)
+    assert x_hi - 1.0 > 1e-9  # (the rounding the case is about)
+    coef = np.zeros((1, 2, 8))  # m = 2 rows: columns a0 a1 b0 b1 c0 c1 d0 d1
+    coef[0, 0, 0], coef[0, 0, 1] = 1e-4, 1e5
+    coef[0, 0, 4], coef[0, 1, 4] = 0.5, 0.5  # c of row 0 = 0.5 + 0.5 x
+    coef[0, 0, 5] = 0.5
+    for margin, marked in ((1.5e-10, True), (1e-6, False)):
+        k = kernel.Kernel(
+            np.array([lo, hi]), coef, np.array([2]), 2, 0, np.array([-5.0, 0.0]),
+            np.array([1.0 + margin, 1.0]), np.zeros(0), np.zeros(0),
+        )  # fmt: skip
+        out = np.empty(3, dtype=np.int64)
+        s = np.array([lo, 0.5 * (lo + hi), hi])
+        kernel.rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, s, out)
+        assert bool(out[2]) == marked and not out[:2].any()
+        assert bool(k.rest_safe()[0]) == (not marked)
+
+
 def test_no_cusp_proof_holds_only_where_the_search_finds_none(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -1332,3 +1358,49 @@ def test_no_cusp_proof_holds_only_where_the_search_finds_none(
         proved += proof
         found += bool(cusps)
     assert proved >= 12 and found >= 8  # (measured: 15 and 10)
+
+
+def test_no_cusp_proof_is_sound_near_a_cusp_and_on_parts_of_a_path(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Soundness only, where the proof is tight: waypoints on a line through the origin,
+    reversing along it (a cusp at every reversal of a PCHIP path, near them on a cubic
+    one), moved off it by η = 1e-1 … 1e-12 (a review's sweep: the proof holds only from
+    η ~ 1e-3 and the search finds cusps only below ~1e-9, neither in between) — and on random
+    sub-ranges of the random arms' paths: the full search (the proof disabled) finds no
+    cusp wherever the proof holds, and the sweep has cases of both."""
+    from toptrack.solver import switch_points
+
+    prove = switch_points._no_cusp_proved
+
+    def full(limits: Any, a: float, b: float) -> list[float]:
+        with monkeypatch.context() as patch:
+            patch.setattr(switch_points, "_no_cusp_proved", lambda *args: False)
+            return switch_points.find_cusps(limits, a, b)
+
+    proved = found = 0
+    rng = np.random.default_rng(7)
+    f = np.array([0.0, 1.0, 0.3, 0.9, -0.2])
+    g = np.array([0.0, 0.4, -0.7, 0.1, 0.5])
+    for n in (2, 3):
+        system, lim = random_arm(n, 1)
+        v = rng.normal(size=n)
+        v /= np.linalg.norm(v)
+        w = rng.normal(size=n)
+        w -= w.dot(v) * v
+        w /= np.linalg.norm(w)
+        for interp in ("cubic", "pchip"):
+            for eta in 10.0 ** -np.arange(1, 13):
+                path = SplinePath(np.outer(f, v) + eta * np.outer(g, w), interpolation=interp)
+                try:
+                    problem = toptrack.Problem(system, path, [ForceLimit(lim["torque"])])
+                except toptrack.InputError:
+                    continue
+                limits = ChebyshevLimits(problem.projected_limits())
+                for a, b in [(0.0, 1.0), *np.sort(rng.uniform(0.0, 1.0, (2, 2)), axis=1)]:
+                    proof = prove(limits, float(a), float(b))
+                    cusps = full(limits, float(a), float(b))
+                    assert not (proof and cusps), (n, interp, eta, a, b, cusps)
+                    proved += proof
+                    found += bool(cusps)
+    assert proved > 0 and found > 0

@@ -247,6 +247,8 @@ def solve_phase_plane(
     # the MVC reaching zero makes the path impassable (a cusp itself is judged above: there
     # the joints rest and ṡ may take any admissible value, 0 excluded or not)
     def off_cusps(x: FloatArray) -> FloatArray:
+        if not cusps:
+            return x
         near = np.zeros(x.shape, dtype=bool)
         for c in cusps:
             near |= np.abs(x - c) <= 1e-9 * length

@@ -732,11 +732,14 @@ def _no_cusp_proved(limits: ProjectedLimits, s_start: float, s_end: float) -> bo
     the half-width times ``Σ_i i² |c_ij|`` (Markov's bound of ``T_i′``), and less room for the
     round-off of that value.  :func:`find_cusps` returns only points where the path's own
     ``|q′_j|`` is at most ``1e-9`` of its largest sample, in every coordinate (the fit's
-    error, ~1e-14 of ``max S``, is far below the margin), so then it finds none, and its
+    error, ~1e-14 of ``max S`` at its default tolerance, is far below the margin; a fit
+    looser than 1e-10 is not trusted for the proof), so then it finds none, and its
     sampling need not be made."""
     stretches = getattr(limits, "stretches", None)
     n_rows = getattr(limits, "n_rows", None)
     if not stretches or n_rows is None or any(st.coef is None for st in stretches):
+        return False
+    if not getattr(limits, "tol", 1.0) <= 1e-10:  # (a looser fit: its error nears the margin)
         return False
     if not (stretches[0].lo <= s_start and s_end <= stretches[-1].hi):
         return False
