@@ -89,3 +89,36 @@ def test_embedded_weights_have_order_eight() -> None:
             assert abs(b_hat @ stage_weights(t, a) - 1.0 / density(t)) * density(t) < 1e-12
     nines = [abs(b_hat @ stage_weights(t, a) - 1.0 / density(t)) * density(t) for t in trees(9)]
     assert max(nines) > 1e-8
+
+
+def test_continuous_extension_has_order_nine_at_every_anchor() -> None:
+    """``VERNER98_DENSE``: the pair's 16 stages and Verner's 10 extra ones (each row summing
+    to its node), and the weights at the 15 interior anchors θ_p: every order condition
+    ``b(θ) · Φ(t) = θ^|t| / γ(t)`` up to order 9 holds on these float64 values (to 1e-13 of
+    1/γ), and not at order 10 (so the test can tell); the weights at θ = ½ are those of
+    an independent listing of the extension's midpoint weights (the tycho integrators'
+    ``Bmid`` of Vern9, taken from OrdinaryDiffEq.jl: 2·b_1(½) = −1.91946461894023646e-02,
+    ours −1.9194646189426516e-02)."""
+    from toptrack.integrate.rk import DENSE_NODES
+    from toptrack.integrate.tableaus import VERNER98_DENSE as dense
+
+    s = VERNER98.a.shape[0] + dense.a.shape[0]
+    a = np.zeros((s, s))
+    a[:16, :16] = VERNER98.a
+    a[16:] = dense.a
+    np.testing.assert_allclose(dense.a.sum(axis=1), dense.c, atol=1e-14)
+    assert np.all(np.triu(a) == 0.0)  # (explicit)
+    worst = 0.0
+    for p, theta in enumerate(DENSE_NODES[1:-1]):
+        w = dense.weights[p]
+        for k in range(1, 10):
+            for t in trees(k):
+                residual = w @ stage_weights(t, a) - theta**k / density(t)
+                worst = max(worst, abs(residual) * density(t))
+    assert worst < 1e-13
+    w, theta = dense.weights[7], DENSE_NODES[8]  # (θ = ½)
+    tens = [abs(w @ stage_weights(t, a) - theta**10 / density(t)) * density(t) for t in trees(10)]
+    assert max(tens) > 1e-6
+    # (that listing evaluates the monomial form in float64: terms up to ~7e3 cancel to O(1),
+    # its own rounding ~1e-14)
+    assert abs(2 * dense.weights[7, 0] - (-1.91946461894023646e-02)) < 1e-13
