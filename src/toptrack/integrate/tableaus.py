@@ -250,7 +250,9 @@ def _verner98_dense() -> DenseExtension:
     solves — but its anchors differ from the exact re-steps by up to 1.4 (rtol 1e-10) and
     3.1 (1e-6) of the integrator's error scale on a PCHIP arm, 0.9 on the Panda at 1e-6,
     where the Hermite anchors stay within ~0.1, the margin the kernel's choice of exact
-    re-steps near events assumes (``kernel._SUSPECT``)."""
+    re-steps near events assumes (``kernel._SUSPECT``); with that margin 30× larger, the
+    default calls at rtol 1e-4 passed the drift check less often (57 → 42 of 74 at the
+    first attempt, 9 → 15 failures after the retry; README)."""
     s, extra = 16, 10
     a = np.zeros((extra, s + extra))
     rows: dict[int, dict[int, float]] = {
