@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from functools import partial
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -532,7 +532,20 @@ def _one_sided(limits: ProjectedLimits, s: float, side: int, h: float) -> Coeffi
     return safe_evaluate(limits, pts)
 
 
-def _crossing_slope(co: Coefficients, k: int, side: int, h: float, v: float) -> float | None:
+class _FourRows(NamedTuple):
+    """The second-order rows' ``a, b, c, d`` at a few points (what :func:`_crossing_slope`
+    and the singular-point test read of a :class:`Coefficients`), sliced from a larger
+    evaluation without building one."""
+
+    a: FloatArray
+    b: FloatArray
+    c: FloatArray
+    d: FloatArray
+
+
+def _crossing_slope(
+    co: Coefficients | _FourRows, k: int, side: int, h: float, v: float
+) -> float | None:
     """``x′ = d(ṡ²)/ds`` along row ``k``'s singular arc through ``(s, v)`` (L'Hôpital):
     ``x′ (a_k′/2 + b_k + d_k/(2ṡ)) = −(b_k′ x + d_k′ ṡ + c_k′)``; ``None`` if undefined.
     ``co`` holds the coefficients at ``s, s + side·h, s + 2 side·h`` for one-sided
@@ -889,23 +902,15 @@ class _RootValues:
         acc, vel = parts if parts is not None else _mvc_at(self.limits, root)[:2]
         return float(np.minimum(acc, vel))
 
-    def beside(self, root: float) -> tuple[int, Coefficients]:
+    def beside(self, root: float) -> tuple[int, Coefficients | _FourRows]:
         """The stencil's side and the coefficients at its three points."""
         got = self._beside.get(root)
         if got is None:
             side, points = self._stencil(root)
             return side, safe_evaluate(self.limits, points)
         side, co, first = got
-        return side, _rows_at(co, slice(first, first + 3))
-
-
-def _rows_at(co: Coefficients, points: slice) -> Coefficients:
-    """The coefficients of ``co`` at some of its points."""
-    return Coefficients(*(getattr(co, name)[points] for name in _FIELDS))
-
-
-_FIELDS = tuple(f.name for f in fields(Coefficients))
-"""The fields of :class:`Coefficients`, in order (``dataclasses.fields`` costs ~5 µs a call)."""
+        at = slice(first, first + 3)
+        return side, _FourRows(co.a[at], co.b[at], co.c[at], co.d[at])
 
 
 def _singular_points(
