@@ -227,14 +227,9 @@ def rest_suspects(limits: ProjectedLimits, s: FloatArray) -> NDArray[np.bool_]:
         # (only on the stretches where rest is not proved admissible, Kernel.rest_safe: the
         # flags are 0 on the others; each point is flagged alone, as in one call for all)
         safe = k.rest_safe()
-        if np.all(safe):
-            none: NDArray[np.bool_] = out != 0
-            return none
         where = np.clip(np.searchsorted(k.edges, ss, side="right") - 1, 0, safe.size - 1)
         todo = ~safe[where]  # (the stretch of each point as kernel.stretch finds it)
-        if np.all(todo):
-            rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss, out)
-        elif np.any(todo):
+        if np.any(todo):
             part = np.empty(int(np.count_nonzero(todo)), dtype=np.int64)
             rest_flags(k.edges, k.coef, k.ndeg, k.m, k.lo, k.hi, ss[todo], part)
             out[todo] = part
