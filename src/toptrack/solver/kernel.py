@@ -114,6 +114,14 @@ def _jit(fn: _F) -> _F:
     return cast(_F, _njit(fn)) if _njit is not None else fn
 
 
+def _inline(fn: _F) -> _F:
+    """:func:`_jit`, inlined into its compiled callers (numba's ``inline="always"``): for
+    the small functions of the event scan's inner loop, called ~600 times a step."""
+    if _njit is None:
+        return fn
+    return cast(_F, numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")(fn))
+
+
 _brent_work = _jit(brent_work)
 _brent_advance = _jit(brent_advance)
 eps = _EPS
@@ -668,6 +676,84 @@ def dense(node: FloatArray, theta: float, out: FloatArray) -> None:
     out[1] = num1 / den
 
 
+@_inline
+def active_sdd(
+    co: FloatArray, m: int, r: int, k: int, order_: int, bound: float, sd: float
+) -> float:
+    """``s̈`` of the active row ``k`` at its bound (``order_ = 2``; on a followed velocity
+    limit, ``1``: ``−e′ ṡ² / e``) from every column's values ``co`` at the point."""
+    if order_ == 2:
+        return float((bound - co[m + k] * sd * sd - co[3 * m + k] * sd - co[2 * m + k]) / co[k])
+    return float(-co[4 * m + r + k] * sd * sd / co[4 * m + k])
+
+
+@_inline
+def bound_size(lo: float, hi: float) -> float:
+    """The larger magnitude of a row's finite bounds (0 if neither is)."""
+    bnd = 0.0
+    if math.isfinite(hi):
+        bnd = abs(hi)
+    if math.isfinite(lo) and abs(lo) > bnd:
+        bnd = abs(lo)
+    return bnd
+
+
+@_inline
+def row_value(
+    co: FloatArray, m: int, j: int, sdd: float, sd: float, bnd: float
+) -> tuple[float, float]:
+    """Second-order row ``j``'s ``a s̈ + b ṡ² + d ṡ + c`` at the point, and its round-off
+    scale (:data:`noise` × the terms' magnitudes and ``bnd``, :func:`bound_size`)."""
+    a = co[j]
+    b = co[m + j]
+    c = co[2 * m + j]
+    d = co[3 * m + j]
+    au = a * sdd
+    bv = b * sd * sd
+    dv = d * sd
+    val = au + bv + dv + c
+    return val, noise * (abs(au) + abs(bv) + abs(dv) + abs(c) + bnd)
+
+
+@_inline
+def event_value(
+    kind: int,
+    j: int,
+    side: int,
+    value: float,
+    val: float,
+    nz: float,
+    co: FloatArray,
+    m: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    direction: int,
+    s_limit: float,
+    s: float,
+    sd: float,
+) -> float:
+    """One event function (kind, row ``j``, side, value) at the point: ``val`` and ``nz``
+    are :func:`row_value` of a second-order row (``kind`` 0; unused otherwise)."""
+    if kind == 0:
+        if side > 0:
+            return float(hi[j] - val + nz)
+        return float(val - lo[j] + nz)
+    if kind == 1:
+        ev = co[4 * m + j] * sd
+        if side > 0:
+            bnd = ehi[j]
+            return float(bnd - ev + noise * (abs(ev) + abs(bnd)))
+        bnd = elo[j]
+        return float(ev - bnd + noise * (abs(ev) + abs(bnd)))
+    if kind == 2:
+        return sd
+    if kind == 3:
+        return (s_limit - s) if direction > 0 else (s - s_limit)
+    return (value - s) if direction > 0 else (s - value)
+
+
 @_jit
 def event_values(
     edges: FloatArray,
@@ -698,7 +784,9 @@ def event_values(
     only: int,
 ) -> None:
     """Every event function at ``(σ, ṡ)`` (``only ≥ 0``: just that one); ``≤ 0`` is an
-    event.  Row slacks carry their round-off scale, as in ``curves._Events``."""
+    event.  Row slacks carry their round-off scale, as in ``curves._Events``.  (The scan of
+    a step's anchors, :func:`scan_events`, computes each row's value once for its two
+    sides, with the same functions.)"""
     s = origin + sigma
     k = active_row
     if only < 0:
@@ -719,56 +807,23 @@ def event_values(
         for i in range(8):
             co[need[i]] = vals[i]
     else:  # stall, path end, breakpoint: no coefficients
-        out[only] = (
-            sd
-            if kinds[only] == 2
-            else ((s_limit - s) if direction > 0 else (s - s_limit))
-            if kinds[only] == 3
-            else ((values[only] - s) if direction > 0 else (s - values[only]))
-        )
+        out[only] = event_value(
+            kinds[only], rows[only], sides[only], values[only], 0.0, 0.0, co, m, lo, hi, elo,
+            ehi, direction, s_limit, s, sd,
+        )  # fmt: skip
         return
-    if order_ == 2:
-        sdd = (bound - co[m + k] * sd * sd - co[3 * m + k] * sd - co[2 * m + k]) / co[k]
-    else:
-        sdd = -co[4 * m + r + k] * sd * sd / co[4 * m + k]
+    sdd = active_sdd(co, m, r, k, order_, bound, sd)
     first = 0 if only < 0 else only
     last = kinds.size if only < 0 else only + 1
     for i in range(first, last):
-        kind = kinds[i]
-        j = rows[i]
-        if kind == 0:
-            a = co[j]
-            b = co[m + j]
-            c = co[2 * m + j]
-            d = co[3 * m + j]
-            au = a * sdd
-            bv = b * sd * sd
-            dv = d * sd
-            val = au + bv + dv + c
-            bnd = 0.0
-            if math.isfinite(hi[j]):
-                bnd = abs(hi[j])
-            if math.isfinite(lo[j]) and abs(lo[j]) > bnd:
-                bnd = abs(lo[j])
-            nz = noise * (abs(au) + abs(bv) + abs(dv) + abs(c) + bnd)
-            if sides[i] > 0:
-                out[i] = hi[j] - val + nz
-            else:
-                out[i] = val - lo[j] + nz
-        elif kind == 1:
-            ev = co[4 * m + j] * sd
-            if sides[i] > 0:
-                bnd = ehi[j]
-                out[i] = bnd - ev + noise * (abs(ev) + abs(bnd))
-            else:
-                bnd = elo[j]
-                out[i] = ev - bnd + noise * (abs(ev) + abs(bnd))
-        elif kind == 2:
-            out[i] = sd
-        elif kind == 3:
-            out[i] = (s_limit - s) if direction > 0 else (s - s_limit)
-        else:
-            out[i] = (values[i] - s) if direction > 0 else (s - values[i])
+        val = nz = 0.0
+        if kinds[i] == 0:
+            j = rows[i]
+            val, nz = row_value(co, m, j, sdd, sd, bound_size(lo[j], hi[j]))
+        out[i] = event_value(
+            kinds[i], rows[i], sides[i], values[i], val, nz, co, m, lo, hi, elo, ehi,
+            direction, s_limit, s, sd,
+        )  # fmt: skip
 
 
 @_jit
@@ -1087,14 +1142,27 @@ def scan_events(
     co = np.empty(coef.shape[2])
     col = np.empty(ne)
     suspect = False
+    val = np.empty(m)
+    nzs = np.empty(m)
+    bnd = np.empty(m)
+    for j in range(m):
+        bnd[j] = bound_size(lo[j], hi[j])
     for p in range(npt):
-        event_values(
-            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
-            wlo, whi, kinds, rows, sides, values, direction, s_limit, node[0, p],
-            node[1, p], co, col, -1,
-        )  # fmt: skip
+        # (event_values of every event, each row's value once for its two sides)
+        sd = node[1, p]
+        s = origin + node[0, p]
+        every_column(edges, coef, ndeg, clip(s, wlo, whi), co)
+        sdd = active_sdd(co, m, r, active_row, order_, bound, sd)
+        for j in range(m):
+            val[j], nzs[j] = row_value(co, m, j, sdd, sd, bnd[j])
         for e in range(ne):
-            g[e, p] = col[e]
+            j = rows[e]
+            kind = kinds[e]
+            g[e, p] = event_value(
+                kind, j, sides[e], values[e], val[j] if kind == 0 else 0.0,
+                nzs[j] if kind == 0 else 0.0, co, m, lo, hi, elo, ehi, direction, s_limit,
+                s, sd,
+            )  # fmt: skip
     for e in range(ne):
         size = 0.0
         for p in range(npt):
