@@ -5,9 +5,10 @@ which the rest of the suite validated against closed forms and independent refer
 the kernel existed; the two share no arithmetic code (numba compiles its own copy of the
 Verner stepping, the Chebyshev evaluation — Clenshaw's recurrence there, cos(j arccos x)
 here — the event scan and Brent's method).  One difference is by design: away from events
-the compiled steps' continuous extension is a Hermite interpolant (``kernel.hermite_nodes``,
-within 0.1·rtol of the numpy path's exact re-steps), so times agree to a tenth of the
-tolerance, not to round-off.
+the compiled steps' continuous extension is cheaper than the numpy path's exact re-steps —
+Verner's own at rtol ≤ 1e-8 (``kernel.extension_nodes``, within ~1.4 error scales of them
+here), a Hermite interpolant at looser tolerances (``kernel.hermite_nodes``, within 0.1) — so
+times agree to about the tolerance, not to round-off.
 """
 
 from __future__ import annotations
@@ -320,8 +321,8 @@ def test_jit_modes_choose_the_implementation_and_agree(monkeypatch: pytest.Monke
     within the budget) and the compiled kernel for a spline problem that needs more; each
     mode's time matches the numpy path's (the reference, as above), and the solution says
     which implementation ran.  (To rtol/10 = 1e-11: away from events the compiled steps'
-    continuous extension is a Hermite interpolant, within 0.1 rtol of the numpy path's
-    re-steps — ``kernel.hermite_nodes``.)"""
+    continuous extension is cheaper than the numpy path's re-steps — module docstring — and
+    the minimum time moves by less than that.)"""
     from toptrack.solver.jit import AUTO_STEP_BUDGET
 
     monkeypatch.delenv("TOPTRACK_NO_JIT", raising=False)
@@ -480,18 +481,8 @@ def test_batched_compiled_steps_equal_one_step_per_call(monkeypatch: pytest.Monk
     assert batched.result.events == single.result.events
 
 
-def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """The anchors the solver keeps for its event-free steps — ``kernel.hermite_nodes``, the
-    degree-9 Hermite interpolant of the step's ends and of re-steps to three interior
-    points, as ``step_scan`` calls it — against ``kernel.rk_nodes`` (a Verner re-step to
-    every anchor) for the same step: within a quarter of the integrator's error scale
-    ``atol + rtol·|y|`` (σ alone on a piece following a velocity limit, where ṡ is B/e(σ)
-    on both) (the accepted step's own error estimate is ≤ 1 in it; measured:
-    ≤ 0.11 here, ≤ 0.06 on the UR5 benchmark spline); and of order 9 in the step size
-    (halving h divides the difference by ~2¹⁰, here > 2⁸ in the median over steps whose
-    difference is above round-off)."""
+def _event_free_steps(monkeypatch: pytest.MonkeyPatch, rtol: float) -> list[Any]:
+    """The event-free compiled steps of a solve of the PCHIP arm at ``rtol``."""
     problem = _pchip_arm()
     steps = []
     original = kernel.KernelPiece.run
@@ -502,47 +493,85 @@ def test_hermite_extension_matches_the_exact_re_steps_at_order_nine(
         return out, collapsed
 
     monkeypatch.setattr(kernel.KernelPiece, "run", run)
-    rtol = 1e-10
     toptrack.solve(problem, verify=False, rtol=rtol)
+    monkeypatch.setattr(kernel.KernelPiece, "run", original)
     assert len(steps) > 30
+    return steps
 
-    def args_of(step):  # type: ignore[no-untyped-def]
-        p, k = step.piece, step.piece.k
-        return (k.edges, k.coef, k.ndeg, p.acols, p.order, p.bound, p.origin, p.wlo, p.whi)
 
-    hermite = 0
+def _args_of(step: Any) -> tuple[Any, ...]:
+    p, k = step.piece, step.piece.k
+    return (k.edges, k.coef, k.ndeg, p.acols, p.order, p.bound, p.origin, p.wlo, p.whi)
+
+
+def _cheap_anchors(step: Any, h: float, which: str) -> tuple[Any, Any]:
+    """The exact re-steps (``kernel.rk_nodes``) and the cheap anchors (``which``:
+    ``"hermite"``, ``kernel.hermite_nodes``; ``"extension"``, ``kernel.extension_nodes``) of
+    the step of size ``h`` from ``step``'s start, as ``kernel.step_scan`` makes them."""
+    args = _args_of(step)
+    y0 = (float(step.y0[0]), float(step.y0[1]))
+    buf, kk = np.empty(4), np.empty((26, 2))
+    res = np.empty(4)
+    f0 = kernel.accel(*args, *y0, buf)
+    kk[0] = y0[1], f0  # (the first stage, as the step leaves it)
+    kernel.rk(*args, *y0, h, res, buf, kk, 1)  # (the step's stages in kk[:16])
+    y1 = res[:2].copy()
+    if step.piece.order == 1:
+        y1[1] = step.piece.restep(step.y0, h)[1]  # (onto the velocity limit)
+    exact, cheap = np.empty((2, 17)), np.empty((2, 17))
+    if which == "hermite":
+        kernel.hermite_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), f0, cheap, buf, kk)
+    else:
+        kernel.extension_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), cheap, buf, kk)
+    kernel.rk_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), exact)
+    return exact, cheap
+
+
+@pytest.mark.parametrize(
+    ("rtol", "which", "bound"),
+    [(1e-6, "hermite", 0.25), (1e-10, "extension", 4.0)],
+)
+def test_cheap_extensions_match_the_exact_re_steps_at_order_nine(
+    monkeypatch: pytest.MonkeyPatch, rtol: float, which: str, bound: float
+) -> None:
+    """The anchors the solver keeps for its event-free steps — at rtol > 1e-8
+    ``kernel.hermite_nodes``, the degree-9 Hermite interpolant of the step's ends and of
+    re-steps to three interior points; at rtol ≤ 1e-8 ``kernel.extension_nodes``, Verner's
+    order-9 continuous extension (ten more stages) — against ``kernel.rk_nodes`` (a Verner
+    re-step to every anchor) for the same step, within ``bound`` of the integrator's error
+    scale ``atol + rtol·|y|`` (σ alone on a piece following a velocity limit, where ṡ is
+    B/e(σ) on both): the accepted step's own error estimate is ≤ 1 in it.  Measured here:
+    Hermite ≤ 0.04 at 1e-6 (≤ 0.11 at 1e-10; ≤ 0.36 on the Panda benchmark at 1e-6), the
+    extension ≤ 1.4 at 1e-10 (1.7 at 1e-8; UR5 and Panda benchmarks ≤ 0.16 and ≤ 1.0) — the
+    kernel's margins for exact re-steps near events, ``_SUSPECT`` and
+    ``_SUSPECT_EXTENSION``, are ~150× these.  Both are of order 9 in the step size (halving
+    h divides the difference by ~2¹⁰, here > 2⁸ in the median over steps whose difference
+    is above round-off)."""
+    steps = _event_free_steps(monkeypatch, rtol)
+    cheap_kept = 0
     for step in steps:  # the production anchors (t₁ − t₀ is the step's own size exactly)
         exact = np.empty((2, 17))
         y0, y1 = step.y0, step.y1
-        kernel.rk_nodes(*args_of(step), y0[0], y0[1], step.h, y1[0], y1[1], exact)
+        kernel.rk_nodes(*_args_of(step), y0[0], y0[1], step.h, y1[0], y1[1], exact)
         kept = step._node_values()
         scale = step.piece.atol[:, None] + rtol * np.max(np.abs(exact), axis=1, keepdims=True)
         # (on a piece following a velocity limit both have ṡ = B / e(σ) at every anchor,
         # a function of σ: their σ differ within the error scale, their ṡ by its slope)
         rows = slice(0, 2) if step.piece.order == 2 else slice(0, 1)
-        assert np.all(np.abs(kept - exact)[rows] <= 0.25 * scale[rows])
-        hermite += bool(np.any(kept != exact))
-    assert hermite > 30  # (most of them are Hermite anchors)
-
-    def both(step, h):  # type: ignore[no-untyped-def]
-        args = args_of(step)
-        y0 = (float(step.y0[0]), float(step.y0[1]))
-        y1 = step.piece.restep(step.y0, h)
-        buf, kk = np.empty(4), np.empty((16, 2))
-        f0 = kernel.accel(*args, *y0, buf)
-        kk[0] = y0[1], f0  # (the re-steps' first stage, as the step leaves it)
-        exact, herm = np.empty((2, 17)), np.empty((2, 17))
-        kernel.rk_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), exact)
-        kernel.hermite_nodes(*args, *y0, h, float(y1[0]), float(y1[1]), f0, herm, buf, kk)
-        return exact, herm
+        assert np.all(np.abs(kept - exact)[rows] <= bound * scale[rows])
+        if np.any(kept != exact):
+            cheap_kept += 1
+            # (the production anchors are the ones named: recomputed, bitwise)
+            assert np.array_equal(kept, _cheap_anchors(step, step.h, which)[1])
+    assert cheap_kept > 30  # (most of them are cheap anchors)
 
     ratios = []
     for step in steps:
-        exact, herm = both(step, step.h)
+        exact, cheap = _cheap_anchors(step, step.h, which)
         scale = step.piece.atol[:, None] + rtol * np.max(np.abs(exact), axis=1, keepdims=True)
-        d_full = float(np.max(np.abs(herm - exact) / scale))
-        exact2, herm2 = both(step, step.h / 2)
-        d_half = float(np.max(np.abs(herm2 - exact2) / scale))
+        d_full = float(np.max(np.abs(cheap - exact) / scale))
+        exact2, cheap2 = _cheap_anchors(step, step.h / 2, which)
+        d_half = float(np.max(np.abs(cheap2 - exact2) / scale))
         if d_full > 1e-3:  # (above the round-off of the comparison)
             ratios.append(d_full / max(d_half, 1e-300))
     assert len(ratios) >= 5

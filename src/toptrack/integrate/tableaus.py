@@ -244,15 +244,14 @@ def _verner98_dense() -> DenseExtension:
     rounded once.  ``tests/test_tableau_order_conditions.py`` checks every condition on these
     float64 values, and ``2 b_1(½)`` against an independent list of the midpoint weights.
 
-    Not used by the solver yet (2026-12-22): as the compiled steps' extension it costs 10
-    evaluations a step instead of the Hermite anchors' 49 (a UR5 solve's 8,863 → 6,211), with
-    the same statuses and minimum times within 5e-12 (rtol 1e-10) … 5e-6 (1e-4) on 364
-    solves — but its anchors differ from the exact re-steps by up to 1.4 (rtol 1e-10) and
-    3.1 (1e-6) of the integrator's error scale on a PCHIP arm, 0.9 on the Panda at 1e-6,
-    where the Hermite anchors stay within ~0.1, the margin the kernel's choice of exact
-    re-steps near events assumes (``kernel._SUSPECT``); with that margin 30× larger, the
-    default calls at rtol 1e-4 passed the drift check less often (57 → 42 of 74 at the
-    first attempt, 9 → 15 failures after the retry; README)."""
+    The compiled steps' extension at ``rtol ≤ 1e-8`` (``solver.kernel.extension_nodes``,
+    since 2026-12-22): 10 evaluations a step instead of the Hermite anchors' 49
+    (a UR5 solve's 9,456 → 6,843). Its anchors differ from the exact re-steps by up to 1.4
+    (rtol 1e-10) and 3.1 (1e-6) of the integrator's error scale on a PCHIP arm, where the
+    Hermite anchors stay within ~0.1, so the kernel's margin for exact re-steps near events
+    is 30× larger on it (``kernel._SUSPECT_EXTENSION``). Not at looser tolerances: with it
+    at rtol 1e-4 the default calls passed the dense drift check less often (57 → 42 of 74
+    at the first attempt, 9 → 15 failures after the retry; README)."""
     s, extra = 16, 10
     a = np.zeros((extra, s + extra))
     rows: dict[int, dict[int, float]] = {

@@ -9,8 +9,9 @@ cost ~40–110 µs of interpreter work per right-hand side, for a few flops each
 This module does the same arithmetic, in the same order of decisions, compiled by numba
 (``cache=True``: the machine code is kept on disk beside this file, so the one-time compile of
 a few seconds happens once per installation, not per process) — with one difference: away from
-events a step's continuous extension is a Hermite interpolant of three re-steps
-(:func:`hermite_nodes`) instead of fifteen re-steps.  Numba's cache sees changes to
+events a step's continuous extension is Verner's own (ten more stages, :func:`extension_nodes`)
+at ``rtol ≤ 1e-8`` and a Hermite interpolant of three re-steps (:func:`hermite_nodes`) at looser
+tolerances, instead of fifteen re-steps.  Numba's cache sees changes to
 this file only: the Verner tableau and the Chebyshev–Lobatto anchors are baked into the
 machine code as constants, and Brent's iteration (:mod:`toptrack.integrate.scalar`) is
 compiled into it, so after editing either of those modules remove
@@ -46,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..integrate.rk import DENSE_NODES, DENSE_WEIGHTS, Step
 from ..integrate.scalar import BRENT_WORK, brent_advance, brent_work
-from ..integrate.tableaus import VERNER98
+from ..integrate.tableaus import VERNER98, VERNER98_DENSE
 from .jit import jit_enabled
 
 __all__ = [
@@ -91,9 +92,19 @@ _MARGIN = 1.0 / 16.0  # extrapolation allowed beyond the path's ends, in stretch
 _HERMITE_THETA = 0.5 - 0.5 * np.cos(np.pi * np.arange(1, 4) / 4.0)
 # (re-steps from the step's first stage, then f at their ends, and at the step's end)
 _HERMITE_EVALS = _HERMITE_THETA.size * VERNER98.b.size + 1
+# the continuous extension of Verner's pair: its ten extra stages and their weights at the
+# anchors (toptrack.integrate.tableaus.VERNER98_DENSE)
+_EXT_A = np.ascontiguousarray(VERNER98_DENSE.a)
+_EXT_W = np.ascontiguousarray(VERNER98_DENSE.weights)
+_EXT_EVALS = VERNER98_DENSE.a.shape[0]
 # on the Hermite anchors an event function (or a crossing) within this many rtol of its size
 # on the step is decided on the exact re-steps (the anchors differ by ≲ 0.1 of the error scale)
 _SUSPECT = 16.0
+# at rtol ≤ _EXTENSION_RTOL an event-free step's anchors are Verner's continuous extension
+# instead (10 evaluations instead of 49; within ~3 error scales of the exact re-steps, so the
+# margin is 30× the Hermite anchors'): see extension_nodes
+_EXTENSION_RTOL = 1e-8
+_SUSPECT_EXTENSION = 480.0
 
 _EPS = float(np.finfo(float).eps)
 _NOISE = 64.0 * _EPS
@@ -127,6 +138,9 @@ _brent_advance = _jit(brent_advance)
 eps = _EPS
 noise = _NOISE
 tab_a, tab_b, tab_e, tab_c = _TAB_A, _TAB_B, _TAB_E, _TAB_C
+ext_a, ext_w = _EXT_A, _EXT_W
+extension_rtol = _EXTENSION_RTOL
+suspect_hermite, suspect_extension = _SUSPECT, _SUSPECT_EXTENSION
 cheb, cheb_w = _CHEB, _CHEB_W
 order = _ORDER
 margin = _MARGIN
@@ -1017,7 +1031,7 @@ def step_scan(
     or 1 if the step size collapsed.
     """
     buf = np.empty(4)
-    kk = np.empty((tab_b.size, 2))
+    kk = np.empty((ext_w.shape[1], 2))  # (the pair's stages, then the extension's)
     res = np.empty(4)
     h = h_try
     max_growth = 5.0
@@ -1077,17 +1091,26 @@ def step_scan(
     result[1] = y1s
     result[2] = y1v
     result[3] = min(h * factor, max_step)
-    # the continuous extension: Hermite anchors (three re-steps), exact re-steps to every
-    # anchor where an event function comes near zero on them (see hermite_nodes)
-    hermite_nodes(
-        edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
-        kk[0, 1], node, buf, kk,
-    )  # fmt: skip
-    evals += _HERMITE_EVALS
+    # the continuous extension: Verner's (ten more stages) at tight tolerances, else
+    # Hermite anchors (three re-steps); exact re-steps to every anchor where an event
+    # function comes near zero on them (see extension_nodes, hermite_nodes)
+    if rtol <= extension_rtol:
+        extension_nodes(
+            edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
+            node, buf, kk,
+        )  # fmt: skip
+        evals += _EXT_EVALS
+    else:
+        hermite_nodes(
+            edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
+            kk[0, 1], node, buf, kk,
+        )  # fmt: skip
+        evals += _HERMITE_EVALS
     result[7] = 0.0
     suspect = scan_events(
         edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
-        whi, kinds, rows, sides, values, direction, s_limit, node, result, _SUSPECT * rtol,
+        whi, kinds, rows, sides, values, direction, s_limit, node, result,
+        cheap_margin(rtol),
     )  # fmt: skip
     if suspect:
         rk_nodes(
@@ -1204,6 +1227,78 @@ def scan_events(
     result[4] = best_theta if best_e >= 0 else nan
     result[5] = best_e
     return suspect
+
+
+@_jit
+def cheap_margin(rtol: float) -> float:
+    """How near zero, in ``rtol`` of its size on the step, an event function (or a
+    crossing) on an event-free step's anchors — Verner's extension at ``rtol ≤``
+    :data:`_EXTENSION_RTOL`, else Hermite's — is decided on the exact re-steps instead."""
+    return (suspect_extension if rtol <= extension_rtol else suspect_hermite) * rtol
+
+
+@_jit
+def extension_nodes(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    ys: float,
+    yv: float,
+    h: float,
+    y1s: float,
+    y1v: float,
+    out: FloatArray,
+    buf: FloatArray,
+    kk: FloatArray,
+) -> None:
+    """The continuous extension's anchors from Verner's order-9 extension of the 9(8) pair
+    (:data:`toptrack.integrate.tableaus.VERNER98_DENSE`): ten more stages after the step's
+    sixteen (``kk[:16]`` must hold those of the accepted step; ``kk[16:]`` is overwritten),
+    then ``y₀ + h Σ wᵢ(θ) kᵢ`` at the interior anchors; the ends are the step's.
+
+    Ten evaluations instead of the Hermite anchors' 49 (:func:`hermite_nodes`), but its error
+    is that of a step of the pair, not of its 9th-order re-steps: up to ~3 error scales from
+    the exact re-steps (~0.1 for Hermite's). Used at ``rtol ≤`` :data:`_EXTENSION_RTOL`
+    only, with the margin :data:`_SUSPECT_EXTENSION` for the exact re-steps near events: at
+    looser tolerances the planned motion between the anchors fits its equations of motion
+    less well where the steps are long (the dense drift check at rtol 1e-4 passed 42 of 74
+    problems first time instead of 57, README)."""
+    stages = tab_b.size
+    for e in range(ext_a.shape[0]):
+        i = stages + e
+        ss = 0.0
+        sv = 0.0
+        for j in range(i):
+            aij = ext_a[e, j]
+            if aij != 0.0:
+                ss += aij * kk[j, 0]
+                sv += aij * kk[j, 1]
+        zs = ys + h * ss
+        zv = yv + h * sv
+        kk[i, 0] = zv
+        kk[i, 1] = accel(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, zs, zv, buf)
+    npt = cheb.size
+    out[0, 0] = ys
+    out[1, 0] = yv
+    for p in range(1, npt - 1):
+        ss = 0.0
+        sv = 0.0
+        for i in range(ext_w.shape[1]):
+            w = ext_w[p - 1, i]
+            if w != 0.0:
+                ss += w * kk[i, 0]
+                sv += w * kk[i, 1]
+        out[0, p] = ys + h * ss
+        out[1, p] = yv + h * sv
+    out[0, npt - 1] = y1s
+    out[1, npt - 1] = y1v
+    project_nodes(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, out)
 
 
 @_jit
@@ -1359,7 +1454,7 @@ def run_steps(
         if status != 0:
             return -(i + 1)
         results[i, 8] = 0.0
-        margin = 0.0 if results[i, 7] != 0.0 else _SUSPECT * rtol  # (Hermite anchors)
+        margin = 0.0 if results[i, 7] != 0.0 else cheap_margin(rtol)  # (not exact anchors)
         if meet == 1 and _meets(
             origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
             m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
