@@ -6,8 +6,8 @@ the kernel existed; the two share no arithmetic code (numba compiles its own cop
 Verner stepping, the Chebyshev evaluation — Clenshaw's recurrence there, cos(j arccos x)
 here — the event scan and Brent's method).  One difference is by design: away from events
 the compiled steps' continuous extension is cheaper than the numpy path's exact re-steps —
-Verner's own at rtol ≤ 1e-8 (``kernel.extension_nodes``, within ~1.4 error scales of them
-here), a Hermite interpolant at looser tolerances (``kernel.hermite_nodes``, within 0.1) — so
+Verner's own at rtol ≤ 1e-8 (``kernel.extension_nodes``, within ~1.4–1.7 error scales of
+them here), a Hermite interpolant at looser tolerances (``kernel.hermite_nodes``, within 0.1) — so
 times agree to about the tolerance, not to round-off.
 """
 

@@ -1022,9 +1022,10 @@ def step_scan(
     result: FloatArray,
 ) -> int:
     """One accepted adaptive step from ``(t, σ, ṡ)`` with ``|h| = h_try`` first, its
-    continuous extension's anchors (``node``, ``(2, 17)``: :func:`hermite_nodes`, or the exact
-    re-steps of :func:`rk_nodes` where an event function comes near zero on those) and its
-    earliest event.
+    continuous extension's anchors (``node``, ``(2, 17)``: :func:`extension_nodes` at ``rtol ≤``
+    :data:`_EXTENSION_RTOL`, else :func:`hermite_nodes`, or the exact re-steps of
+    :func:`rk_nodes` where an event function comes near zero on those, :func:`cheap_margin`)
+    and its earliest event.
 
     ``result`` = (t₁, σ₁, ṡ₁, next |h|, θ of the event or NaN, event index or -1,
     right-hand-side evaluations, 1 if the anchors are the exact re-steps else 0).  Returns 0,
@@ -1157,8 +1158,9 @@ def scan_events(
     """The earliest event on a step's continuous extension (anchors ``node``): θ in
     ``result[4]`` (NaN if none) and its index in ``result[5]`` (-1).  Returns whether any
     event function is within ``margin`` of its largest magnitude on the step above zero,
-    at or below it, at an anchor after the start, or NaN at any anchor (where anchors of the
-    Hermite extension are not to be trusted to decide: :func:`step_scan`)."""
+    at or below it, at an anchor after the start, or NaN at any anchor (where the cheaper
+    anchors, Verner's extension or Hermite's, are not to be trusted to decide:
+    :func:`step_scan`)."""
     ne = kinds.size
     npt = cheb.size
     g = np.empty((ne, npt))
@@ -1263,8 +1265,9 @@ def extension_nodes(
     then ``y₀ + h Σ wᵢ(θ) kᵢ`` at the interior anchors; the ends are the step's.
 
     Ten evaluations instead of the Hermite anchors' 49 (:func:`hermite_nodes`), but its error
-    is that of a step of the pair, not of its 9th-order re-steps: up to ~3 error scales from
-    the exact re-steps (~0.1 for Hermite's). Used at ``rtol ≤`` :data:`_EXTENSION_RTOL`
+    is that of a step of the pair, not of its 9th-order re-steps: up to ~1.4 error scales from
+    the exact re-steps at rtol 1e-10 and ~1.7 at 1e-8 on the tests' PCHIP arm (~3 at 1e-6,
+    where it is not used; ~0.1 for Hermite's). Used at ``rtol ≤`` :data:`_EXTENSION_RTOL`
     only, with the margin :data:`_SUSPECT_EXTENSION` for the exact re-steps near events: at
     looser tolerances the planned motion between the anchors fits its equations of motion
     less well where the steps are long (the dense drift check at rtol 1e-4 passed 42 of 74
@@ -1441,8 +1444,8 @@ def run_steps(
     the step size collapses.  Step ``i``'s anchors go to ``nodes[i]`` and its
     :func:`step_scan` result to ``results[i]`` (``results[i, 7]`` = 1 if its anchors are
     the exact re-steps, ``results[i, 8]`` = 1 if the crossing scan is needed — on exact
-    anchors, recomputed here if need be; on Hermite anchors another curve within
-    ``_SUSPECT·rtol`` of this one counts).  Returns the number of steps ``n``, and −(n + 1)
+    anchors, recomputed here if need be; on the cheaper anchors another curve within
+    :func:`cheap_margin` of this one counts).  Returns the number of steps ``n``, and −(n + 1)
     if the step size collapsed after them (``results[n, :3]`` then holds where)."""
     npt = cheb.size
     for i in range(nodes.shape[0]):
@@ -3260,8 +3263,9 @@ class Kernel:
 class KernelStep(Step):
     """An accepted step of :class:`KernelPiece`, with a continuous extension anchored at the
     Chebyshev–Lobatto points as :class:`toptrack.integrate.rk.VernerStep`'s and interpolated
-    barycentrically; the anchors come from the kernel (:func:`hermite_nodes`, or re-steps
-    near events)."""
+    barycentrically; the anchors come from the kernel (:func:`extension_nodes` at tight
+    tolerances, else :func:`hermite_nodes`, or re-steps near events; a truncated step's
+    Hermite anchors, :meth:`KernelPiece.nodes`)."""
 
     def __init__(
         self,
