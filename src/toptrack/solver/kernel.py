@@ -101,8 +101,8 @@ _EXT_EVALS = VERNER98_DENSE.a.shape[0]
 # on the step is decided on the exact re-steps (the anchors differ by ≲ 0.1 of the error scale)
 _SUSPECT = 16.0
 # at rtol ≤ _EXTENSION_RTOL an event-free step's anchors are Verner's continuous extension
-# instead (10 evaluations instead of 49; within ~3 error scales of the exact re-steps, so the
-# margin is 30× the Hermite anchors'): see extension_nodes
+# instead (10 evaluations instead of 49; within ~1.4–1.7 error scales of the exact re-steps
+# at rtol 1e-10 … 1e-8, ~0.1 for Hermite's, so the margin is 30× theirs): see extension_nodes
 _EXTENSION_RTOL = 1e-8
 _SUSPECT_EXTENSION = 480.0
 
@@ -1273,6 +1273,8 @@ def extension_nodes(
     less well where the steps are long (the dense drift check at rtol 1e-4 passed 42 of 74
     problems first time instead of 57, README)."""
     stages = tab_b.size
+    # (rk's stage loop on the extension's rows, written out: one shared function taking the
+    # tableau as an argument, not as a compiled-in constant, made rk's re-steps ~20 % slower)
     for e in range(ext_a.shape[0]):
         i = stages + e
         ss = 0.0
