@@ -578,6 +578,83 @@ def test_cheap_extensions_match_the_exact_re_steps_at_order_nine(
     assert np.median(ratios) > 2.0**8
 
 
+def _event_args(step: Any) -> tuple[Any, ...]:
+    """``kernel.event_values``' arguments up to the state, for ``step``'s piece."""
+    p, k = step.piece, step.piece.k
+    return (
+        k.edges, k.coef, k.ndeg, k.m, k.r, k.lo, k.hi, k.elo, k.ehi, p.row, p.order, p.bound,
+        p.origin, p.wlo, p.whi, p.kinds, p.rows, p.sides, p.values, p.direction, p.s_limit,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("rtol", [1e-10, 1e-6])
+def test_events_located_on_direct_re_steps(monkeypatch: pytest.MonkeyPatch, rtol: float) -> None:
+    """Where the cheaper anchors show a clear crossing, ``kernel.exact_event`` locates it on
+    direct re-steps (Newton, then secants) instead of re-stepping to all 17 anchors.  Checked
+    on every such step of the PCHIP arm against three independent computations:
+
+    - the state it keeps is the piece's own direct re-step to θh (``KernelPiece.restep``),
+      bitwise, and the truncated step ends there;
+    - ``kernel.scan_events`` on the exact re-steps to every anchor (``kernel.rk_nodes``, what
+      the solver did before) finds the same event, at a time within 0.01·rtol (measured ≤
+      2.2e-6·rtol);
+    - the event function's root on a reference solution (64 re-steps per θ, scipy's brentq)
+      is within 0.01·rtol of the time kept (measured ≤ 1.3e-3·rtol at 1e-10, ≤ 4.7e-4·rtol at
+      1e-6: the step's own error, the same for the anchors' root);
+    - the event function at the state kept is ≤ 1e-12 of its size on the step (measured
+      ≤ 8e-14)."""
+    from scipy.optimize import brentq
+
+    steps = []
+    original = kernel.KernelPiece.run
+
+    def run(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        out, collapsed = original(self, *args, **kwargs)
+        steps.extend(item for item in out if item[0].event is not None)
+        return out, collapsed
+
+    monkeypatch.setattr(kernel.KernelPiece, "run", run)
+    assert toptrack.solve(_pchip_arm(), verify=False, rtol=rtol).status == "optimal"
+    monkeypatch.setattr(kernel.KernelPiece, "run", original)
+    assert len(steps) >= 5
+    for step, _, theta, index, _ in steps:
+        piece, h = step.piece, step.t1 - step.t0
+        kept_theta, state = step.event
+        assert kept_theta == theta
+        assert np.array_equal(state, piece.restep(step.y0, theta * h))
+        assert np.array_equal(step.truncate(step.t0 + theta * step.h).y1, state)
+
+        exact = np.empty((2, 17))
+        kernel.rk_nodes(*_args_of(step), step.y0[0], step.y0[1], h, step.y1[0], step.y1[1], exact)
+        result = np.zeros(13)
+        kernel.scan_events(*_event_args(step), exact, result, 0.0)
+        assert int(result[5]) == index
+        assert abs(result[4] - theta) * abs(h) <= 1e-2 * rtol
+
+        co = np.empty(piece.k.coef.shape[2])
+        g = np.empty((piece.kinds.size, 17))
+        for q in range(17):
+            kernel.event_values(*_event_args(step), exact[0, q], exact[1, q], co, g[:, q], -1)
+        size = float(np.nanmax(np.abs(g[index])))
+
+        def reference(th: float, _step: Any = step, _index: int = index) -> float:
+            y = _step.y0.copy()
+            for _ in range(64):
+                y = _step.piece.restep(y, th * (_step.t1 - _step.t0) / 64)
+            out = np.empty(_step.piece.kinds.size)
+            cols = np.empty(_step.piece.k.coef.shape[2])
+            kernel.event_values(*_event_args(_step), y[0], y[1], cols, out, _index)
+            return float(out[_index])
+
+        at_state = np.empty(piece.kinds.size)
+        kernel.event_values(*_event_args(step), state[0], state[1], co, at_state, index)
+        assert abs(at_state[index]) <= 1e-12 * size
+        a, b = max(theta - 1e-4, 0.0), min(theta + 1e-4, 1.0)
+        assert reference(a) > 0 > reference(b)
+        truth = brentq(reference, a, b, xtol=1e-16, rtol=9e-16)
+        assert abs(theta - truth) * abs(h) <= 1e-2 * rtol
+
+
 def test_a_forward_curve_stops_where_it_meets_a_backward_one(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

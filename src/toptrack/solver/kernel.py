@@ -11,7 +11,9 @@ This module does the same arithmetic, in the same order of decisions, compiled b
 a few seconds happens once per installation, not per process) — with one difference: away from
 events a step's continuous extension is Verner's own (ten more stages, :func:`extension_nodes`)
 at ``rtol ≤ 1e-8`` and a Hermite interpolant of three re-steps (:func:`hermite_nodes`) at looser
-tolerances, instead of fifteen re-steps.  Numba's cache sees changes to
+tolerances, instead of fifteen re-steps; and a clear crossing of a limit on those is located
+on direct re-steps to where its function vanishes (:func:`exact_event`, two or three of them),
+not on fifteen re-steps to every anchor.  Numba's cache sees changes to
 this file only: the Verner tableau and the Chebyshev–Lobatto anchors are baked into the
 machine code as constants, and Brent's iteration (:mod:`toptrack.integrate.scalar`) is
 compiled into it, so after editing either of those modules remove
@@ -1025,11 +1027,15 @@ def step_scan(
     continuous extension's anchors (``node``, ``(2, 17)``: :func:`extension_nodes` at ``rtol ≤``
     :data:`_EXTENSION_RTOL`, else :func:`hermite_nodes`, or the exact re-steps of
     :func:`rk_nodes` where an event function comes near zero on those, :func:`cheap_margin`)
-    and its earliest event.
+    and its earliest event.  Where that event is a clear crossing on the cheaper anchors
+    (:func:`clear_bracket`: the exact re-steps would bracket the same event between the
+    same anchors), it is located on direct re-steps instead (:func:`exact_event`, two or
+    three of them instead of fifteen) and the anchors stay the cheaper ones.
 
     ``result`` = (t₁, σ₁, ṡ₁, next |h|, θ of the event or NaN, event index or -1,
-    right-hand-side evaluations, 1 if the anchors are the exact re-steps else 0).  Returns 0,
-    or 1 if the step size collapsed.
+    right-hand-side evaluations, 1 if the anchors are the exact re-steps else 0, [8: set by
+    :func:`run_steps`], [9: scratch], 1 if the event was located on a direct re-step else 0,
+    σ and ṡ of that re-step).  Returns 0, or 1 if the step size collapsed.
     """
     buf = np.empty(4)
     kk = np.empty((ext_w.shape[1], 2))  # (the pair's stages, then the extension's)
@@ -1113,6 +1119,17 @@ def step_scan(
         whi, kinds, rows, sides, values, direction, s_limit, node, result,
         cheap_margin(rtol),
     )  # fmt: skip
+    result[10] = 0.0
+    if suspect and result[9] >= 1.0:
+        # a clear crossing: located on direct re-steps to where its function vanishes
+        p1 = int(result[9])
+        done = exact_event(
+            edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row, order_, bound,
+            origin, wlo, whi, kinds, rows, sides, values, direction, s_limit, ys, yv, hs,
+            node, int(result[5]), cheb[p1 - 1], cheb[p1], result[4], kk, result,
+        )  # fmt: skip
+        evals += abs(done) * (tab_b.size - 1)
+        suspect = done < 0
     if suspect:
         rk_nodes(
             edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
@@ -1120,12 +1137,117 @@ def step_scan(
         )  # fmt: skip
         evals += (cheb.size - 2) * (tab_b.size - 1) + 1
         result[7] = 1.0
+        result[10] = 0.0
         scan_events(
             edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
             wlo, whi, kinds, rows, sides, values, direction, s_limit, node, result, 0.0,
         )  # fmt: skip
     result[6] = evals
     return 0
+
+
+@_jit
+def exact_event(
+    edges: FloatArray,
+    coef: FloatArray,
+    ndeg: IntArray,
+    acols: IntArray,
+    m: int,
+    r: int,
+    lo: FloatArray,
+    hi: FloatArray,
+    elo: FloatArray,
+    ehi: FloatArray,
+    active_row: int,
+    order_: int,
+    bound: float,
+    origin: float,
+    wlo: float,
+    whi: float,
+    kinds: IntArray,
+    rows: IntArray,
+    sides: IntArray,
+    values: FloatArray,
+    direction: int,
+    s_limit: float,
+    ys: float,
+    yv: float,
+    hs: float,
+    node: FloatArray,
+    e: int,
+    a_th: float,
+    b_th: float,
+    theta: float,
+    kk: FloatArray,
+    result: FloatArray,
+) -> int:
+    """Event ``e`` of a step of size ``hs`` from ``(σ, ṡ) = (ys, yv)`` located on direct
+    re-steps: the ``θ`` in the bracket ``[a_th, b_th]`` (its function above zero at the
+    start, below at the end) where its function at the re-step of size ``θ hs`` (projected
+    onto a followed velocity limit) vanishes, to ``4 ε (1 + θ)`` as Brent's method on the
+    anchors (:func:`refine_event`).  Newton's iteration from ``theta`` (where it vanishes on
+    the cheaper anchors ``node``, whose slope it takes first), then secants; a step leaving
+    the bracket bisects it.  ``kk[0]`` must hold the step's first stage.
+
+    On success ``result[4]`` = θ, ``result[10]`` = 1 and ``result[11:13]`` the state there,
+    and the number of re-steps is returned; else minus that number (the anchors' exact
+    re-steps decide: a function not finite, or no convergence in 12 re-steps)."""
+    res = np.empty(4)
+    buf = np.empty(4)
+    co = np.empty(coef.shape[2])
+    g = np.empty(kinds.size)
+    st = np.empty(2)
+    d = 1e-6 * (b_th - a_th)
+    slope = (
+        event_at(
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
+            whi, kinds, rows, sides, values, direction, s_limit, node, theta + d, e, co, g, st,
+        )
+        - event_at(
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
+            whi, kinds, rows, sides, values, direction, s_limit, node, theta - d, e, co, g, st,
+        )
+    ) / (2.0 * d)  # fmt: skip
+    x = theta
+    x_prev = nan
+    f_prev = nan
+    for n in range(1, 13):
+        rk(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, x * hs, res, buf,
+           kk, 1)  # fmt: skip
+        s1 = res[0]
+        v1 = res[1]
+        if order_ == 1:
+            v1 = on_velocity_limit(edges, coef, ndeg, acols, bound, origin, wlo, whi, s1, v1, buf)
+        event_values(
+            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
+            whi, kinds, rows, sides, values, direction, s_limit, s1, v1, co, g, e,
+        )  # fmt: skip
+        f = g[e]
+        if not (math.isfinite(f) and math.isfinite(s1) and math.isfinite(v1)):
+            return -n
+        if f > 0.0:
+            a_th = x
+        elif f < 0.0:
+            b_th = x
+        if n > 1 and f != f_prev:
+            slope = (f - f_prev) / (x - x_prev)
+        x_new = x
+        if f != 0.0:
+            if not (math.isfinite(slope) and slope != 0.0):
+                return -n
+            x_new = x - f / slope
+        if abs(x_new - x) <= 4.0 * eps * (1.0 + abs(x)):
+            result[4] = x
+            result[10] = 1.0
+            result[11] = s1
+            result[12] = v1
+            return n
+        if not (a_th < x_new < b_th):
+            x_new = 0.5 * (a_th + b_th)
+        x_prev = x
+        f_prev = f
+        x = x_new
+    return -12
 
 
 @_jit
@@ -1228,7 +1350,53 @@ def scan_events(
             break
     result[4] = best_theta if best_e >= 0 else nan
     result[5] = best_e
+    result[9] = clear_bracket(g, best_e, best_theta, margin) if suspect else -1.0
     return suspect
+
+
+@_jit
+def clear_bracket(g: FloatArray, best: int, theta: float, margin: float) -> float:
+    """The anchor ``p`` ending the bracket ``[θ_(p−1), θ_p]`` of the earliest event ``best``
+    (at ``θ`` on the anchors' values ``g``, ``(events, anchors)``) where the exact re-steps
+    to every anchor would find the same event in the same bracket: every function finite
+    and above ``margin`` of its size on the step at the anchors before ``θ_p`` (at the start,
+    the one anchor both share, ``best``'s above zero and the others' not NaN, falling anchor
+    to anchor by more than the margin if at or below zero there); ``best``'s below minus the
+    margin at ``θ_p`` and the others' above it.  -1 if there is none: the event is then
+    decided on the exact re-steps (:func:`step_scan`)."""
+    if best < 0 or margin <= 0.0 or not theta > 0.0:
+        return -1.0
+    ne, npt = g.shape
+    p1 = -1
+    for p in range(1, npt):
+        if g[best, p] <= 0.0:
+            p1 = p
+            break
+    if p1 < 0 or not (cheb[p1 - 1] <= theta <= cheb[p1]):
+        return -1.0
+    for e in range(ne):
+        size = 0.0
+        for p in range(npt):
+            if math.isfinite(g[e, p]):
+                size = max(size, abs(g[e, p]))
+        tol = margin * size
+        if math.isnan(g[e, 0]):
+            return -1.0
+        if e == best:
+            if not (g[e, 0] > 0.0 and math.isfinite(g[e, 0])):
+                return -1.0
+            for p in range(1, p1):
+                if not (g[e, p] > tol and math.isfinite(g[e, p])):
+                    return -1.0
+            if not (g[e, p1] < -tol):
+                return -1.0
+        else:
+            if g[e, 0] <= 0.0 and not (g[e, 1] - g[e, 0] > tol):
+                return -1.0  # (whether it is an event at the start depends on the next anchor)
+            for p in range(1, p1 + 1):
+                if not (g[e, p] > tol):
+                    return -1.0
+    return float(p1)
 
 
 @_jit
@@ -1471,6 +1639,7 @@ def run_steps(
                 )  # fmt: skip
                 results[i, 6] += (npt - 2) * (tab_b.size - 1) + 1
                 results[i, 7] = 1.0
+                results[i, 10] = 0.0
                 scan_events(
                     edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound,
                     origin, wlo, whi, kinds, rows, sides, values, direction, s_limit,
@@ -3284,6 +3453,10 @@ class KernelStep(Step):
         self.y0 = y0
         self.y1 = y1
         self._nodes = node
+        self.event: tuple[float, FloatArray] | None = None
+        """θ of the step's event and the state there where :func:`exact_event` located it
+        on a direct re-step (the anchors are then the cheaper ones): :meth:`truncate` cuts
+        the step there to that state."""
 
     def _node_values(self) -> FloatArray:
         if self._nodes is None:
@@ -3321,7 +3494,11 @@ class KernelStep(Step):
         piece off the limit that became active), its anchors :meth:`KernelPiece.nodes`."""
         if t == self.t1:
             return self
-        return KernelStep(self.piece, self.t0, t - self.t0, self.y0, self(t), None)
+        if self.event is not None and t == self.t0 + self.event[0] * self.h:
+            y_t = self.event[1].copy()
+        else:
+            y_t = self(t)
+        return KernelStep(self.piece, self.t0, t - self.t0, self.y0, y_t, None)
 
 
 class KernelPiece:
@@ -3440,7 +3617,7 @@ class KernelPiece:
         and whether the step size collapsed after them."""
         k = self.k
         nodes = np.empty((count, 2, _DENSE + 1))
-        results = np.empty((count + 1, 9))
+        results = np.empty((count + 1, 13))
         packed = meet if meet is not None else _NO_MEET
         compiled: Any = run_steps
         done = compiled(
@@ -3457,12 +3634,15 @@ class KernelPiece:
         rows = results[: n + 1 if collapsed else n].tolist()  # (Python floats: the same values)
         evals = 0
         for i in range(n):
-            t1, s1, v1, h_next, theta, index, n_ev, _, meets = rows[i]
+            t1, s1, v1, h_next, theta, index, n_ev, _, meets, _, exact, es, ev = rows[i]
             evals += int(n_ev)
             y1 = np.array([s1, v1])
+            step = KernelStep(self, t, t1 - t, y0, y1, nodes[i])
+            if exact:  # (its event's state: a direct re-step, exact_event)
+                step.event = (theta, np.array([es, ev]))
             out.append(
                 (
-                    KernelStep(self, t, t1 - t, y0, y1, nodes[i]),
+                    step,
                     h_next,
                     theta,
                     int(index),
