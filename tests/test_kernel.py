@@ -587,72 +587,99 @@ def _event_args(step: Any) -> tuple[Any, ...]:
     )  # fmt: skip
 
 
-@pytest.mark.parametrize("rtol", [1e-10, 1e-6])
-def test_events_located_on_direct_re_steps(monkeypatch: pytest.MonkeyPatch, rtol: float) -> None:
-    """Where the cheaper anchors show a clear crossing, ``kernel.exact_event`` locates it on
-    direct re-steps (Newton, then secants) instead of re-stepping to all 17 anchors.  Checked
-    on every such step of the PCHIP arm against three independent computations:
-
-    - the state it keeps is the piece's own direct re-step to θh (``KernelPiece.restep``),
-      bitwise, and the truncated step ends there;
-    - ``kernel.scan_events`` on the exact re-steps to every anchor (``kernel.rk_nodes``, what
-      the solver did before) finds the same event, at a time within 0.01·rtol (measured ≤
-      2.2e-6·rtol);
-    - the event function's root on a reference solution (64 re-steps per θ, scipy's brentq)
-      is within 0.01·rtol of the time kept (measured ≤ 1.3e-3·rtol at 1e-10, ≤ 4.7e-4·rtol at
-      1e-6: the step's own error, the same for the anchors' root);
-    - the event function at the state kept is ≤ 1e-12 of its size on the step (measured
-      ≤ 8e-14)."""
+def _reference_root(step: Any, function: Any, theta: float) -> float:
+    """The root near ``θ`` of ``function`` (of a state) on a reference solution of ``step``'s
+    piece: 64 direct re-steps to each θ, scipy's brentq."""
     from scipy.optimize import brentq
 
+    def value(th: float) -> float:
+        y = step.y0.copy()
+        for _ in range(64):
+            y = step.piece.restep(y, th * (step.t1 - step.t0) / 64)
+        return float(function(y))
+
+    a, b = max(theta - 1e-4, 0.0), min(theta + 1e-4, 1.0)
+    assert value(a) > 0 > value(b)
+    return float(brentq(value, a, b, xtol=1e-16, rtol=9e-16))
+
+
+@pytest.mark.parametrize("rtol", [1e-10, 1e-6])
+def test_events_and_crossings_located_on_direct_re_steps(
+    monkeypatch: pytest.MonkeyPatch, rtol: float
+) -> None:
+    """Where the cheaper anchors show a clear crossing of a limit or of another curve,
+    ``kernel.exact_root`` locates it on direct re-steps (Newton, then secants) instead of
+    re-stepping to all 17 anchors.  Checked on every such step of the PCHIP arm against
+    independent computations:
+
+    - the state kept is the piece's own direct re-step to θh (``KernelPiece.restep``),
+      bitwise, and the truncated step ends there;
+    - on the exact re-steps to every anchor (``kernel.rk_nodes``, what the solver did
+      before) ``kernel.scan_events`` finds the same event and ``kernel.meet_event`` the
+      crossing, at a time within 0.01·rtol (measured ≤ 2.2e-6·rtol and ≤ 4.1e-6·rtol);
+    - the function's root on a reference solution (:func:`_reference_root`) is within
+      0.01·rtol of the time kept (measured ≤ 1.4e-3·rtol at 1e-10, ≤ 4.8e-4·rtol at 1e-6:
+      the step's own error, the same for the anchors' root);
+    - the function at the state kept is ≤ 1e-12 of its size on the step (events, measured
+      ≤ 8e-14) or of ``ṡ`` (crossings, ≤ 5e-16)."""
     steps = []
     original = kernel.KernelPiece.run
 
-    def run(self, *args, **kwargs):  # type: ignore[no-untyped-def]
-        out, collapsed = original(self, *args, **kwargs)
-        steps.extend(item for item in out if item[0].event is not None)
+    def run(self, t, y, h, meet, count):  # type: ignore[no-untyped-def]
+        out, collapsed = original(self, t, y, h, meet, count)
+        steps.extend((*item, meet) for item in out if item[0].event or item[0].meet)
         return out, collapsed
 
     monkeypatch.setattr(kernel.KernelPiece, "run", run)
     assert toptrack.solve(_pchip_arm(), verify=False, rtol=rtol).status == "optimal"
     monkeypatch.setattr(kernel.KernelPiece, "run", original)
-    assert len(steps) >= 5
-    for step, _, theta, index, _ in steps:
+    assert sum(item[0].event is not None for item in steps) >= 5
+    assert sum(item[0].meet is not None for item in steps) >= 2
+    for step, _, theta, index, _, meet in steps:
         piece, h = step.piece, step.t1 - step.t0
-        kept_theta, state = step.event
-        assert kept_theta == theta
-        assert np.array_equal(state, piece.restep(step.y0, theta * h))
-        assert np.array_equal(step.truncate(step.t0 + theta * step.h).y1, state)
-
         exact = np.empty((2, 17))
         kernel.rk_nodes(*_args_of(step), step.y0[0], step.y0[1], h, step.y1[0], step.y1[1], exact)
-        result = np.zeros(13)
-        kernel.scan_events(*_event_args(step), exact, result, 0.0)
-        assert int(result[5]) == index
-        assert abs(result[4] - theta) * abs(h) <= 1e-2 * rtol
-
         co = np.empty(piece.k.coef.shape[2])
-        g = np.empty((piece.kinds.size, 17))
-        for q in range(17):
-            kernel.event_values(*_event_args(step), exact[0, q], exact[1, q], co, g[:, q], -1)
-        size = float(np.nanmax(np.abs(g[index])))
+        if step.event is not None:
+            kept, state = step.event
+            assert kept == theta
+            result = np.zeros(17)
+            kernel.scan_events(*_event_args(step), exact, result, 0.0)
+            assert int(result[5]) == index
+            on_anchors = result[4]
+            g = np.empty((piece.kinds.size, 17))
+            for q in range(17):
+                kernel.event_values(*_event_args(step), exact[0, q], exact[1, q], co, g[:, q], -1)
+            size = float(np.nanmax(np.abs(g[index])))
 
-        def reference(th: float, _step: Any = step, _index: int = index) -> float:
-            y = _step.y0.copy()
-            for _ in range(64):
-                y = _step.piece.restep(y, th * (_step.t1 - _step.t0) / 64)
-            out = np.empty(_step.piece.kinds.size)
-            cols = np.empty(_step.piece.k.coef.shape[2])
-            kernel.event_values(*_event_args(_step), y[0], y[1], cols, out, _index)
-            return float(out[_index])
+            def function(y: Any, _step: Any = step, _index: int = index) -> float:
+                out = np.empty(_step.piece.kinds.size)
+                cols = np.empty(_step.piece.k.coef.shape[2])
+                kernel.event_values(*_event_args(_step), y[0], y[1], cols, out, _index)
+                return float(out[_index])
 
-        at_state = np.empty(piece.kinds.size)
-        kernel.event_values(*_event_args(step), state[0], state[1], co, at_state, index)
-        assert abs(at_state[index]) <= 1e-12 * size
-        a, b = max(theta - 1e-4, 0.0), min(theta + 1e-4, 1.0)
-        assert reference(a) > 0 > reference(b)
-        truth = brentq(reference, a, b, xtol=1e-16, rtol=9e-16)
-        assert abs(theta - truth) * abs(h) <= 1e-2 * rtol
+            _check_located(step, kept, state, on_anchors, function, size, rtol)
+        if step.meet is not None:
+            kept, state = step.meet
+            on_anchors = kernel.meet_event(exact, 0.0, h, piece.origin, *meet)
+
+            def gap(y: Any, _step: Any = step, _meet: Any = meet) -> float:
+                v = np.empty(1)
+                kernel.envelope_velocity(np.array([_step.piece.origin + y[0]]), *_meet, v)
+                return float(v[0] - y[1])
+
+            _check_located(step, kept, state, on_anchors, gap, abs(float(state[1])), rtol)
+
+
+def _check_located(
+    step: Any, theta: float, state: Any, on_anchors: float, function: Any, size: float, rtol: float
+) -> None:
+    h = step.t1 - step.t0
+    assert np.array_equal(state, step.piece.restep(step.y0, theta * h))
+    assert np.array_equal(step.truncate(step.t0 + theta * step.h).y1, state)
+    assert abs(on_anchors - theta) * abs(h) <= 1e-2 * rtol
+    assert abs(function(state)) <= 1e-12 * size
+    assert abs(_reference_root(step, function, theta) - theta) * abs(h) <= 1e-2 * rtol
 
 
 def test_a_forward_curve_stops_where_it_meets_a_backward_one(

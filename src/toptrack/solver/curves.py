@@ -1118,7 +1118,8 @@ _BATCH = 32
 
 class _KernelStepper(_PieceStepper):
     """The compiled path (:mod:`toptrack.solver.kernel`): Verner 9(8) steps and the scan of
-    every event but ``meet``, which is scanned here on the step's continuous extension."""
+    every event but ``meet``, which is scanned here on the step's continuous extension —
+    unless the kernel located a clear crossing on direct re-steps (``KernelStep.meet``)."""
 
     def __init__(
         self,
@@ -1256,7 +1257,12 @@ class _KernelStepper(_PieceStepper):
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
         if self.meet_index >= 0 and (may_meet or self._scan_each):
-            if self._meet_arrays is not None and _COMPILED_MEET:  # (the same, compiled)
+            located = getattr(step, "meet", None)
+            if located is not None:  # (located by the kernel on a direct re-step)
+                h = step.t1 - step.t0
+                theta = float(located[0])
+                other = None if math.isnan(theta) else (step.t0 + theta * h, self.meet_index)
+            elif self._meet_arrays is not None and _COMPILED_MEET:  # (the same, compiled)
                 meet_event = kernel_module().meet_event
 
                 compiled: Any = meet_event

@@ -11,9 +11,9 @@ This module does the same arithmetic, in the same order of decisions, compiled b
 a few seconds happens once per installation, not per process) — with one difference: away from
 events a step's continuous extension is Verner's own (ten more stages, :func:`extension_nodes`)
 at ``rtol ≤ 1e-8`` and a Hermite interpolant of three re-steps (:func:`hermite_nodes`) at looser
-tolerances, instead of fifteen re-steps; and a clear crossing of a limit on those is located
-on direct re-steps to where its function vanishes (:func:`exact_event`, two or three of them),
-not on fifteen re-steps to every anchor.  Numba's cache sees changes to
+tolerances, instead of fifteen re-steps; and a clear crossing of a limit or of another curve
+on those is located on direct re-steps to where its function vanishes (:func:`exact_root`,
+two or three of them), not on fifteen re-steps to every anchor.  Numba's cache sees changes to
 this file only: the Verner tableau and the Chebyshev–Lobatto anchors are baked into the
 machine code as constants, and Brent's iteration (:mod:`toptrack.integrate.scalar`) is
 compiled into it, so after editing either of those modules remove
@@ -1020,6 +1020,16 @@ def step_scan(
     atol0: float,
     atol1: float,
     max_step: float,
+    m_origins: FloatArray,
+    m_increasing: IntArray,
+    m_key_off: IntArray,
+    m_keys: FloatArray,
+    m_step_off: IntArray,
+    m_nodes: FloatArray,
+    m_t0s: FloatArray,
+    m_hs: FloatArray,
+    m_spans: FloatArray,
+    m_slacks: FloatArray,
     node: FloatArray,
     result: FloatArray,
 ) -> int:
@@ -1029,7 +1039,7 @@ def step_scan(
     :func:`rk_nodes` where an event function comes near zero on those, :func:`cheap_margin`)
     and its earliest event.  Where that event is a clear crossing on the cheaper anchors
     (:func:`clear_bracket`: the exact re-steps would bracket the same event between the
-    same anchors), it is located on direct re-steps instead (:func:`exact_event`, two or
+    same anchors), it is located on direct re-steps instead (:func:`exact_root`, two or
     three of them instead of fifteen) and the anchors stay the cheaper ones.
 
     ``result`` = (t₁, σ₁, ṡ₁, next |h|, θ of the event or NaN, event index or -1,
@@ -1100,7 +1110,8 @@ def step_scan(
     result[3] = min(h * factor, max_step)
     # the continuous extension: Verner's (ten more stages) at tight tolerances, else
     # Hermite anchors (three re-steps); exact re-steps to every anchor where an event
-    # function comes near zero on them (see extension_nodes, hermite_nodes)
+    # function comes near zero on them (see extension_nodes, hermite_nodes), unless it is
+    # a clear crossing, located on direct re-steps (clear_bracket, exact_root)
     if rtol <= extension_rtol:
         extension_nodes(
             edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, hs, y1s, y1v,
@@ -1123,10 +1134,12 @@ def step_scan(
     if suspect and result[9] >= 1.0:
         # a clear crossing: located on direct re-steps to where its function vanishes
         p1 = int(result[9])
-        done = exact_event(
+        done = exact_root(
             edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row, order_, bound,
-            origin, wlo, whi, kinds, rows, sides, values, direction, s_limit, ys, yv, hs,
-            node, int(result[5]), cheb[p1 - 1], cheb[p1], result[4], kk, result,
+            origin, wlo, whi, kinds, rows, sides, values, direction, s_limit, m_origins,
+            m_increasing, m_key_off, m_keys, m_step_off, m_nodes, m_t0s, m_hs, m_spans,
+            m_slacks, ys, yv, hs, node, int(result[5]), cheb[p1 - 1], cheb[p1], result[4], kk,
+            1, result, 4, 10,
         )  # fmt: skip
         evals += abs(done) * (tab_b.size - 1)
         suspect = done < 0
@@ -1147,7 +1160,7 @@ def step_scan(
 
 
 @_jit
-def exact_event(
+def exact_root(
     edges: FloatArray,
     coef: FloatArray,
     ndeg: IntArray,
@@ -1170,6 +1183,16 @@ def exact_event(
     values: FloatArray,
     direction: int,
     s_limit: float,
+    m_origins: FloatArray,
+    m_increasing: IntArray,
+    m_key_off: IntArray,
+    m_keys: FloatArray,
+    m_step_off: IntArray,
+    m_nodes: FloatArray,
+    m_t0s: FloatArray,
+    m_hs: FloatArray,
+    m_spans: FloatArray,
+    m_slacks: FloatArray,
     ys: float,
     yv: float,
     hs: float,
@@ -1179,50 +1202,82 @@ def exact_event(
     b_th: float,
     theta: float,
     kk: FloatArray,
+    first: int,
     result: FloatArray,
+    th_slot: int,
+    slot: int,
 ) -> int:
-    """Event ``e`` of a step of size ``hs`` from ``(σ, ṡ) = (ys, yv)`` located on direct
-    re-steps: the ``θ`` in the bracket ``[a_th, b_th]`` (its function above zero at the
-    start, below at the end) where its function at the re-step of size ``θ hs`` (projected
-    onto a followed velocity limit) vanishes, to ``4 ε (1 + θ)`` as Brent's method on the
-    anchors (:func:`refine_event`).  Newton's iteration from ``theta`` (where it vanishes on
-    the cheaper anchors ``node``, whose slope it takes first), then secants; a step leaving
-    the bracket bisects it.  ``kk[0]`` must hold the step's first stage.
+    """Event ``e`` (``e = −1``: the crossing of the other curves, ``m_…`` as in
+    :func:`envelope_velocity`, their lowest ``ṡ`` minus this one's) of a step of size ``hs``
+    from ``(σ, ṡ) = (ys, yv)`` located on direct re-steps: the ``θ`` in the bracket
+    ``[a_th, b_th]`` (its function above zero at the start, below at the end) where its
+    function at the re-step of size ``θ hs`` (projected onto a followed velocity limit)
+    vanishes, to ``4 ε (1 + θ)`` as Brent's method on the anchors (:func:`refine_event`,
+    :func:`meet_event`).  Newton's iteration from ``theta`` (where it vanishes on the cheaper
+    anchors ``node``, whose slope it takes first), then secants; a step leaving the bracket
+    bisects it.  ``first = 1``: ``kk[0]`` holds the step's first stage (as :func:`rk`).
 
-    On success ``result[4]`` = θ, ``result[10]`` = 1 and ``result[11:13]`` the state there,
-    and the number of re-steps is returned; else minus that number (the anchors' exact
-    re-steps decide: a function not finite, or no convergence in 12 re-steps)."""
+    On success ``result[th_slot]`` = θ, ``result[slot]`` = 1 and ``result[slot + 1:slot + 3]``
+    the state there, and the number of re-steps is returned; else minus that number (the
+    anchors' exact re-steps then decide: a function not finite, or no convergence in 12
+    re-steps)."""
     res = np.empty(4)
     buf = np.empty(4)
     co = np.empty(coef.shape[2])
     g = np.empty(kinds.size)
     st = np.empty(2)
+    tb = np.empty(1)
+    yb = np.empty((2, 1))
+    sb = np.empty(1)
+    vb = np.empty(1)
     d = 1e-6 * (b_th - a_th)
-    slope = (
-        event_at(
-            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
-            whi, kinds, rows, sides, values, direction, s_limit, node, theta + d, e, co, g, st,
-        )
-        - event_at(
-            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
-            whi, kinds, rows, sides, values, direction, s_limit, node, theta - d, e, co, g, st,
-        )
-    ) / (2.0 * d)  # fmt: skip
+    if e >= 0:
+        slope = (
+            event_at(
+                edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
+                wlo, whi, kinds, rows, sides, values, direction, s_limit, node, theta + d, e,
+                co, g, st,
+            )
+            - event_at(
+                edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
+                wlo, whi, kinds, rows, sides, values, direction, s_limit, node, theta - d, e,
+                co, g, st,
+            )
+        ) / (2.0 * d)  # fmt: skip
+    else:
+        slope = (
+            _meet_value(
+                node, 0.0, hs, theta + d, origin, m_origins, m_increasing, m_key_off, m_keys,
+                m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, tb, yb, sb, vb,
+            )
+            - _meet_value(
+                node, 0.0, hs, theta - d, origin, m_origins, m_increasing, m_key_off, m_keys,
+                m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, tb, yb, sb, vb,
+            )
+        ) / (2.0 * d)  # fmt: skip
     x = theta
     x_prev = nan
     f_prev = nan
     for n in range(1, 13):
         rk(edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv, x * hs, res, buf,
-           kk, 1)  # fmt: skip
+           kk, first if n == 1 else 1)  # fmt: skip
         s1 = res[0]
         v1 = res[1]
         if order_ == 1:
             v1 = on_velocity_limit(edges, coef, ndeg, acols, bound, origin, wlo, whi, s1, v1, buf)
-        event_values(
-            edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin, wlo,
-            whi, kinds, rows, sides, values, direction, s_limit, s1, v1, co, g, e,
-        )  # fmt: skip
-        f = g[e]
+        if e >= 0:
+            event_values(
+                edges, coef, ndeg, m, r, lo, hi, elo, ehi, active_row, order_, bound, origin,
+                wlo, whi, kinds, rows, sides, values, direction, s_limit, s1, v1, co, g, e,
+            )  # fmt: skip
+            f = g[e]
+        else:
+            sb[0] = origin + s1
+            envelope_velocity(
+                sb, m_origins, m_increasing, m_key_off, m_keys, m_step_off, m_nodes, m_t0s,
+                m_hs, m_spans, m_slacks, vb,
+            )  # fmt: skip
+            f = vb[0] - v1
         if not (math.isfinite(f) and math.isfinite(s1) and math.isfinite(v1)):
             return -n
         if f > 0.0:
@@ -1237,10 +1292,10 @@ def exact_event(
                 return -n
             x_new = x - f / slope
         if abs(x_new - x) <= 4.0 * eps * (1.0 + abs(x)):
-            result[4] = x
-            result[10] = 1.0
-            result[11] = s1
-            result[12] = v1
+            result[th_slot] = x
+            result[slot] = 1.0
+            result[slot + 1] = s1
+            result[slot + 2] = v1
             return n
         if not (a_th < x_new < b_th):
             x_new = 0.5 * (a_th + b_th)
@@ -1615,24 +1670,59 @@ def run_steps(
     :func:`step_scan` result to ``results[i]`` (``results[i, 7]`` = 1 if its anchors are
     the exact re-steps, ``results[i, 8]`` = 1 if the crossing scan is needed — on exact
     anchors, recomputed here if need be; on the cheaper anchors another curve within
-    :func:`cheap_margin` of this one counts).  Returns the number of steps ``n``, and −(n + 1)
-    if the step size collapsed after them (``results[n, :3]`` then holds where)."""
+    :func:`cheap_margin` of this one counts — unless it is a clear crossing
+    (:func:`clear_meet`, and the step's event, if any, located on a direct re-step): then
+    ``results[i, 13:17]`` = (its θ, 1, σ and ṡ there), located on direct re-steps by
+    :func:`exact_root`; ``results[i, 14]`` = 0 otherwise).  Returns the number of steps
+    ``n``, and −(n + 1) if the step size collapsed after them (``results[n, :3]`` then holds
+    where)."""
     npt = cheb.size
     for i in range(nodes.shape[0]):
         status = step_scan(
             edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row, order_, bound,
             origin, wlo, whi, kinds, rows, sides, values, direction, s_limit, t, ys, yv, h_try,
-            rtol, atol0, atol1, max_step, nodes[i], results[i],
+            rtol, atol0, atol1, max_step, m_origins, m_increasing, m_key_off, m_keys,
+            m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, nodes[i], results[i],
         )  # fmt: skip
         if status != 0:
             return -(i + 1)
         results[i, 8] = 0.0
+        results[i, 14] = 0.0
         margin = 0.0 if results[i, 7] != 0.0 else cheap_margin(rtol)  # (not exact anchors)
         if meet == 1 and _meets(
             origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
             m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
         ):  # fmt: skip
-            if results[i, 7] == 0.0:  # the crossing is located on the exact extension
+            direct = False
+            hs = results[i, 0] - t
+            if results[i, 7] == 0.0 and (results[i, 5] < 0 or results[i, 10] != 0.0):
+                # a clear crossing (and no event, or one located on a re-step): located on
+                # direct re-steps too
+                p1 = clear_meet(
+                    origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
+                    m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+                )  # fmt: skip
+                if p1 >= 1:
+                    theta = meet_event(
+                        nodes[i], 0.0, hs, origin, m_origins, m_increasing, m_key_off, m_keys,
+                        m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+                    )  # fmt: skip
+                    if cheb[p1 - 1] <= theta <= cheb[p1]:
+                        kk = np.empty((tab_b.size, 2))
+                        done = exact_root(
+                            edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row,
+                            order_, bound, origin, wlo, whi, kinds, rows, sides, values,
+                            direction, s_limit, m_origins, m_increasing, m_key_off, m_keys,
+                            m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, ys, yv, hs,
+                            nodes[i], -1, cheb[p1 - 1], cheb[p1], theta, kk, 0, results[i],
+                            13, 14,
+                        )  # fmt: skip
+                        results[i, 6] += abs(done) * (tab_b.size - 1) + 1
+                        direct = done > 0
+            if direct:
+                results[i, 8] = 1.0
+            elif results[i, 7] == 0.0:  # the crossing is located on the exact extension
+                results[i, 14] = 0.0
                 rk_nodes(
                     edges, coef, ndeg, acols, order_, bound, origin, wlo, whi, ys, yv,
                     results[i, 0] - t, results[i, 1], results[i, 2], nodes[i],
@@ -1656,6 +1746,46 @@ def run_steps(
             return i + 1
         t, ys, yv, h_try = results[i, 0], results[i, 1], results[i, 2], results[i, 3]
     return int(nodes.shape[0])
+
+
+@_jit
+def clear_meet(
+    origin: float,
+    node: FloatArray,
+    margin: float,
+    m_origins: FloatArray,
+    m_increasing: IntArray,
+    m_key_off: IntArray,
+    m_keys: FloatArray,
+    m_step_off: IntArray,
+    m_nodes: FloatArray,
+    m_t0s: FloatArray,
+    m_hs: FloatArray,
+    m_spans: FloatArray,
+    m_slacks: FloatArray,
+) -> int:
+    """The anchor ``p`` ending the first bracket ``[θ_(p−1), θ_p]`` in which the other curves
+    come within ``margin`` (relative to ``ṡ``, as :func:`_meets`) of a step's anchors
+    ``node``, if that is a clear crossing that the exact re-steps to every anchor would
+    bracket the same (:func:`meet_event`): above this curve at the start, below it by more
+    than the margin at ``θ_p``; else -1."""
+    npt = cheb.size
+    s_anchor = np.empty(npt)
+    other = np.empty(npt)
+    for p in range(npt):
+        s_anchor[p] = origin + node[0, p]
+    envelope_velocity(
+        s_anchor, m_origins, m_increasing, m_key_off, m_keys, m_step_off, m_nodes, m_t0s,
+        m_hs, m_spans, m_slacks, other,
+    )  # fmt: skip
+    if not (other[0] - node[1, 0] > 0.0 and math.isfinite(other[0])):
+        return -1
+    for p in range(1, npt):
+        gap = other[p] - node[1, p]
+        tol = margin * abs(node[1, p])
+        if not math.isnan(other[p]) and gap <= tol:
+            return p if gap < -tol else -1
+    return -1
 
 
 @_jit
@@ -3454,9 +3584,11 @@ class KernelStep(Step):
         self.y1 = y1
         self._nodes = node
         self.event: tuple[float, FloatArray] | None = None
-        """θ of the step's event and the state there where :func:`exact_event` located it
+        """θ of the step's event and the state there where :func:`exact_root` located it
         on a direct re-step (the anchors are then the cheaper ones): :meth:`truncate` cuts
         the step there to that state."""
+        self.meet: tuple[float, FloatArray] | None = None
+        """The same for its crossing of the other curves (θ NaN: none)."""
 
     def _node_values(self) -> FloatArray:
         if self._nodes is None:
@@ -3494,9 +3626,11 @@ class KernelStep(Step):
         piece off the limit that became active), its anchors :meth:`KernelPiece.nodes`."""
         if t == self.t1:
             return self
-        if self.event is not None and t == self.t0 + self.event[0] * self.h:
-            y_t = self.event[1].copy()
-        else:
+        y_t = None
+        for located in (self.event, self.meet):
+            if located is not None and t == self.t0 + located[0] * self.h:
+                y_t = located[1].copy()
+        if y_t is None:
             y_t = self(t)
         return KernelStep(self.piece, self.t0, t - self.t0, self.y0, y_t, None)
 
@@ -3617,7 +3751,7 @@ class KernelPiece:
         and whether the step size collapsed after them."""
         k = self.k
         nodes = np.empty((count, 2, _DENSE + 1))
-        results = np.empty((count + 1, 13))
+        results = np.empty((count + 1, 17))
         packed = meet if meet is not None else _NO_MEET
         compiled: Any = run_steps
         done = compiled(
@@ -3634,12 +3768,15 @@ class KernelPiece:
         rows = results[: n + 1 if collapsed else n].tolist()  # (Python floats: the same values)
         evals = 0
         for i in range(n):
-            t1, s1, v1, h_next, theta, index, n_ev, _, meets, _, exact, es, ev = rows[i]
+            t1, s1, v1, h_next, theta, index, n_ev, _, meets, _, exact, es, ev = rows[i][:13]
+            meet_theta, meet_exact, ms, mv = rows[i][13:]
             evals += int(n_ev)
             y1 = np.array([s1, v1])
             step = KernelStep(self, t, t1 - t, y0, y1, nodes[i])
-            if exact:  # (its event's state: a direct re-step, exact_event)
+            if exact:  # (its event's state: a direct re-step, exact_root)
                 step.event = (theta, np.array([es, ev]))
+            if meets and meet_exact:  # (the same for the crossing of the other curves)
+                step.meet = (meet_theta, np.array([ms, mv]))
             out.append(
                 (
                     step,
