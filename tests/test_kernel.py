@@ -773,6 +773,36 @@ def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
             assert np.array_equal(np.signbit(x[real]), np.signbit(y[real])), (trial, f, x, y)
 
 
+@pytest.mark.parametrize("rtol", [1e-10, 1e-6])
+def test_crossings_of_curves_without_compiled_form_are_decided_on_exact_anchors(
+    monkeypatch: pytest.MonkeyPatch, rtol: float
+) -> None:
+    """Where the other curves have no compiled form (``CurveSet._packed`` is ``None``: here
+    forced) a compiled step is scanned for crossings in Python, one step per call; near
+    another curve on the cheaper anchors its exact re-steps decide (``KernelStep.
+    exact_anchors``), as ``kernel.run_steps`` does for the curves it scans.  The PCHIP arm's
+    time then equals the compiled scan's within 1e-11 (measured ≤ 2.2e-12; 1.2e-9 at rtol
+    1e-6 when the cheaper anchors decided)."""
+    from toptrack.solver import curves
+
+    problem = _pchip_arm()
+    compiled = toptrack.solve(problem, verify=False, rtol=rtol)
+    scanned = []
+    original = curves._KernelStepper.__init__
+
+    def init(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        original(self, *args, **kwargs)
+        scanned.append(self._scan_each)
+
+    monkeypatch.setattr(curves.CurveSet, "_packed", lambda self: None)
+    monkeypatch.setattr(curves._KernelStepper, "__init__", init)
+    python = toptrack.solve(problem, verify=False, rtol=rtol)
+    assert sum(scanned) >= 2
+    assert compiled.status == python.status == "optimal"
+    assert python.duration == pytest.approx(compiled.duration, rel=1e-11, abs=0)
+    assert len(python.result.events) == len(compiled.result.events)
+
+
 @pytest.mark.parametrize("robot", ["ur5", "panda"])
 def test_compiled_crossing_scan_equals_the_python_one(
     robot: str, monkeypatch: pytest.MonkeyPatch

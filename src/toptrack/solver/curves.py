@@ -1276,7 +1276,12 @@ class _KernelStepper(_PieceStepper):
                 # one at any anchor after the start is no crossing, as _first_event finds)
                 meet = self.meet
                 assert meet is not None
-                g = meet.values(step._node_values())[0]
+                node = step._node_values()
+                g = meet.values(node)[0]
+                if not step.exact and np.any(g[1:] <= step.margin() * np.abs(node[1, 1:])):
+                    # (near another curve on the cheaper anchors: the exact re-steps decide,
+                    # as kernel.run_steps does for the curves it scans)
+                    g = meet.values(step.exact_anchors())[0]
                 other = _first_event(step, meet) if np.any(g[1:] <= 0) else None
             if other is not None:
                 t_m = other[0]

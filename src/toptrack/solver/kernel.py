@@ -3589,6 +3589,29 @@ class KernelStep(Step):
         the step there to that state."""
         self.meet: tuple[float, FloatArray] | None = None
         """The same for its crossing of the other curves (θ NaN: none)."""
+        self.exact = False
+        """Whether the anchors are the exact re-steps (:func:`rk_nodes`)."""
+
+    def margin(self) -> float:
+        """:func:`cheap_margin` of the piece's tolerance: how near another curve, relative to
+        ``ṡ``, on the cheaper anchors the exact re-steps decide a crossing."""
+        return float(cheap_margin(self.piece.rtol))
+
+    def exact_anchors(self) -> FloatArray:
+        """The exact re-steps to every anchor (:func:`rk_nodes`), kept as the anchors."""
+        if not self.exact:
+            out = np.empty((2, _DENSE + 1))
+            y0, y1 = self.y0, self.y1
+            compiled: Any = rk_nodes
+            compiled(
+                *self.piece._rhs_args(), float(y0[0]), float(y0[1]), self.h, float(y1[0]),
+                float(y1[1]), out,
+            )  # fmt: skip
+            self.piece._count((_DENSE - 1) * (_TAB_B.size - 1) + 1)
+            self._nodes = out
+            self.exact = True
+        assert self._nodes is not None
+        return self._nodes
 
     def _node_values(self) -> FloatArray:
         if self._nodes is None:
@@ -3773,6 +3796,7 @@ class KernelPiece:
             evals += int(n_ev)
             y1 = np.array([s1, v1])
             step = KernelStep(self, t, t1 - t, y0, y1, nodes[i])
+            step.exact = bool(rows[i][7])
             if exact:  # (its event's state: a direct re-step, exact_root)
                 step.event = (theta, np.array([es, ev]))
             if meets and meet_exact:  # (the same for the crossing of the other curves)
