@@ -719,6 +719,52 @@ def test_a_forward_curve_stops_where_it_meets_a_backward_one(
     np.testing.assert_allclose(fast.end_y, slow.end_y, rtol=1e-9)
 
 
+def test_mvc_pruned_by_a_hint_pair_is_the_full_search_bit_for_bit() -> None:
+    """``kernel.mvc_point`` with a hint pair (the previous point's, in ``profile_points``)
+    skips pairs whose quadratic is provably positive up to the hint's value; the MVC and the
+    pair that sets it must be those of the full search over every pair, bitwise, for every
+    hint — on random rows with static rows (a = 0), NaN coefficients, infinite bounds and
+    duplicated rows (exact ties, resolved to the first pair in either search) — and the
+    pruning must skip pairs (it is not vacuous)."""
+    rng = np.random.default_rng(3)
+    skipped = 0
+    for trial in range(400):
+        m = int(rng.integers(1, 7))
+        a, b, c, d = (rng.normal(size=(1, m)) for _ in range(4))
+        r = rng.random(size=(4, m))
+        a[0, r[0] < 0.1] = 0.0
+        b[0, r[1] < 0.05] = np.nan
+        b[0, r[2] < 0.4] = np.abs(b[0, r[2] < 0.4])  # (mostly a finite MVC)
+        hi, lo = np.abs(rng.normal(size=(1, m))) + 0.1, -np.abs(rng.normal(size=(1, m))) - 0.1
+        hi[0, r[3] < 0.1] = np.inf
+        if m > 2 and trial % 5 == 0:  # an exact tie: a duplicated row
+            for x in (a, b, c, d, lo, hi):
+                x[0, 2] = x[0, 0]
+        work = np.empty((7, m))
+        full = kernel.mvc_point(a, b, c, d, lo, hi, 0, work)
+        for hj in range(-1, m):
+            for hk in range(-1, m):
+                hinted = kernel.mvc_point(a, b, c, d, lo, hi, 0, work, hj, hk)
+                assert hinted[1:] == full[1:], (trial, hj, hk, hinted, full)
+                assert np.array_equal(np.array(hinted[0]), np.array(full[0])), (trial, hj, hk)
+        if full[1] >= 0 and full[1] != full[2] and math.isfinite(full[0]):
+            pruned = 0
+            cap = full[0]
+            inv = np.where(a[0] != 0, 1.0 / np.where(a[0] != 0, a[0], 1.0), 0.0)
+            bl, bu = np.where(a[0] > 0, lo[0], hi[0]), np.where(a[0] > 0, hi[0], lo[0])
+            for j in range(m):
+                for k in range(m):
+                    if a[0, j] == 0 or a[0, k] == 0 or not np.isfinite(bl[j] * bu[k]):
+                        continue
+                    qa = -b[0, k] * inv[k] + b[0, j] * inv[j]
+                    qb = -d[0, k] * inv[k] + d[0, j] * inv[j]
+                    qc = (bu[k] - c[0, k]) * inv[k] - (bl[j] - c[0, j]) * inv[j]
+                    low = qc + min(qa, 0.0) * cap * cap + min(qb, 0.0) * cap
+                    pruned += bool(low > 1e-8 * (abs(qc) + abs(qa) * cap * cap + abs(qb) * cap))
+            skipped += pruned
+    assert skipped > 100
+
+
 def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:

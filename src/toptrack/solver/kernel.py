@@ -1936,9 +1936,16 @@ def mvc_point(
     hi: FloatArray,
     i: int,
     work: FloatArray,
+    hj: int = -1,
+    hk: int = -1,
 ) -> tuple[float, int, int]:
     """The acceleration MVC at point ``i`` of the rows ``a`` … ``hi`` (``(N, m)``) and the pair
-    of rows (lower, upper candidate) that sets it; ``work`` is ``(7, m)`` scratch."""
+    of rows (lower, upper candidate) that sets it; ``work`` is ``(7, m)`` scratch.
+
+    ``(hj, hk)``: a pair likely to set it (the previous point's), or -1.  Its value ``B``
+    then skips every pair whose quadratic is provably positive on ``[0, B]`` (by more than
+    1e-8 of its terms' size: its failure is above ``B``, to far more than its round-off), so
+    it is neither the minimum nor tied with it — the same result, bitwise, as without."""
     m = a.shape[1]
     bl, bu, inv, pb, pd, pl, pu = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     for j in range(m):
@@ -1957,13 +1964,32 @@ def mvc_point(
     best = inf
     bj = 0
     bk = 0
+    cap = inf
+    if (
+        hj >= 0
+        and hk >= 0
+        and a[i, hj] != 0.0
+        and math.isfinite(bl[hj])
+        and a[i, hk] != 0.0
+        and math.isfinite(bu[hk])
+    ):
+        cap = first_failure(pb[hk] - pb[hj], pd[hk] - pd[hj], pu[hk] - pl[hj])
+    prune = math.isfinite(cap)
+    cap2 = cap * cap
     for j in range(m):
         if a[i, j] == 0.0 or not math.isfinite(bl[j]):
             continue
         for k in range(m):
             if a[i, k] == 0.0 or not math.isfinite(bu[k]):
                 continue
-            f = first_failure(pb[k] - pb[j], pd[k] - pd[j], pu[k] - pl[j])
+            qa = pb[k] - pb[j]
+            qb = pd[k] - pd[j]
+            qc = pu[k] - pl[j]
+            if prune:
+                low = qc + min(qa, 0.0) * cap2 + min(qb, 0.0) * cap
+                if low > 1e-8 * (abs(qc) + abs(qa) * cap2 + abs(qb) * cap):
+                    continue
+            f = first_failure(qa, qb, qc)
             if f < best:
                 best = f
                 bj = j
@@ -2207,15 +2233,17 @@ def columns_mvc(
     lo2: FloatArray,
     hi2: FloatArray,
     work: FloatArray,
+    hj: int = -1,
+    hk: int = -1,
 ) -> tuple[float, int, int]:
     """:func:`mvc_point` of the rows in the columns ``co`` (of :func:`every_column`), with
-    the scratch of :func:`mvc_scratch`."""
+    the scratch of :func:`mvc_scratch` (and its hint ``(hj, hk)``)."""
     for j in range(m):
         a[0, j] = co[j]
         b[0, j] = co[m + j]
         c[0, j] = co[2 * m + j]
         d[0, j] = co[3 * m + j]
-    return mvc_point(a, b, c, d, lo2, hi2, 0, work)
+    return mvc_point(a, b, c, d, lo2, hi2, 0, work, hj, hk)
 
 
 @_jit
@@ -2266,11 +2294,13 @@ def profile_points(
     the rows of ``cols``, for :func:`tangent_known` and :func:`velocity_known`."""
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     c1, c2 = np.empty(coef.shape[2]), np.empty(coef.shape[2])
+    hj = hk = -1  # (the previous point's pair: mvc_point's pruning)
     for p in range(s.size):
         co = cols[p]
         all_columns_with(edges, coef, ndeg, s[p], co, c1, c2)
         if m > 0:
-            best, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
+            best, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work, hj, hk)
+            hj, hk = bj, bk
             acc[p] = best
             pair[p, 0] = bj
             pair[p, 1] = bk
@@ -2642,9 +2672,11 @@ def tangent_values(
     a, b, c, d, lo2, hi2, work = mvc_scratch(m, lo, hi)
     bounds = np.empty(2)
     c1, c2 = np.empty(coef.shape[2]), np.empty(coef.shape[2])
+    hj = hk = -1  # (the previous point's pair: mvc_point's pruning)
     for p in range(s.size):
         all_columns_with(edges, coef, ndeg, s[p], co, c1, c2)
-        v, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work)
+        v, bj, bk = columns_mvc(co, m, a, b, c, d, lo2, hi2, work, hj, hk)
+        hj, hk = bj, bk
         if bj < 0 or not math.isfinite(v):
             out[p] = nan
             continue
