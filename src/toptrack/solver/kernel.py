@@ -3103,7 +3103,17 @@ def _lobatto_transform(npt: int) -> FloatArray:
 
 
 _ARC_TRANSFORM = _lobatto_transform(ARC_POINTS)
+_ARC_TRANSFORM_T = np.ascontiguousarray(_ARC_TRANSFORM.T)
+"""(Its transpose: :func:`arc_check` sums every coefficient at once, point by point.)"""
 _ARC_GAPS = np.diff(-np.cos(np.pi * np.arange(ARC_POINTS) / (ARC_POINTS - 1)))
+_ARC_COS = np.array(
+    [
+        [math.cos(math.pi * j * (ARC_POINTS - 1 - i) / (ARC_POINTS - 1)) for i in range(ARC_POINTS)]
+        for j in range(ARC_POINTS)
+    ]
+)
+"""``cos(π j (n − i) / n)`` for :func:`arc_time` (``n = ARC_POINTS − 1``), as it computed them
+point by point (``math.cos``: the same function as the compiled code's)."""
 """The gaps between the Chebyshev–Lobatto points of ``[−1, 1]``."""
 
 
@@ -3286,7 +3296,7 @@ def arc_check(
     # the rows' interpolants on one stretch, and the series)
     nn = npt - 1
     ck = np.empty(npt)
-    basis = _ARC_TRANSFORM  # (npt is ARC_POINTS: g is the arc's, series_arc)
+    basis_t = _ARC_TRANSFORM_T  # (npt is ARC_POINTS: g is the arc's, series_arc)
     gaps = _ARC_GAPS
     for j in range(2 * (m + r)):
         if slack[j, 0] == inf:
@@ -3294,11 +3304,14 @@ def arc_check(
         for i in range(npt):
             if not slack[j, i] > 0.0:
                 return 4
+        # (each coefficient summed over the points in order, all of them at once: the same
+        # sums as one coefficient at a time, without its chain of dependent additions)
         for k in range(npt):
-            acc = 0.0
-            for i in range(npt):
-                acc += basis[k, i] * slack[j, i]
-            ck[k] = acc
+            ck[k] = 0.0
+        for i in range(npt):
+            v = slack[j, i]
+            for k in range(npt):
+                ck[k] += basis_t[i, k] * v
         curv = 0.0
         for k in range(2, npt):
             curv += abs(ck[k]) * k * k * (k * k - 1.0) / 3.0
@@ -3319,10 +3332,11 @@ def arc_time(g: FloatArray, w: float, out: FloatArray) -> float:
     (how well its interpolant has converged)."""
     n = g.size - 1
     cg = np.zeros(n + 3)
+    cosines = _ARC_COS  # (g.size is ARC_POINTS)
     for j in range(n + 1):
         acc = 0.0
         for i in range(n + 1):
-            term = g[i] * math.cos(math.pi * j * (n - i) / n)  # (points ascending: x_i = −cos)
+            term = g[i] * cosines[j, i]  # cos(π j (n − i) / n): points ascending, x_i = −cos
             if i % n == 0:  # (the two ends)
                 term *= 0.5
             acc += term
