@@ -635,14 +635,13 @@ def test_events_and_crossings_located_on_direct_re_steps(
     monkeypatch.setattr(kernel.KernelPiece, "run", original)
     assert sum(item[0].event is not None for item in steps) >= 5
     assert sum(item[0].meet is not None for item in steps) >= 2
-    for step, _, theta, index, _, meet in steps:
+    for step, _, _, index, _, meet in steps:
         piece, h = step.piece, step.t1 - step.t0
         exact = np.empty((2, 17))
         kernel.rk_nodes(*_args_of(step), step.y0[0], step.y0[1], h, step.y1[0], step.y1[1], exact)
         co = np.empty(piece.k.coef.shape[2])
         if step.event is not None:
             kept, state = step.event
-            assert kept == theta
             result = np.zeros(17)
             kernel.scan_events(*_event_args(step), exact, result, 0.0)
             assert int(result[5]) == index
@@ -719,15 +718,20 @@ def test_a_forward_curve_stops_where_it_meets_a_backward_one(
     np.testing.assert_allclose(fast.end_y, slow.end_y, rtol=1e-9)
 
 
-def test_mvc_pruned_by_a_hint_pair_is_the_full_search_bit_for_bit() -> None:
+def test_mvc_pruned_by_a_hint_pair_is_the_full_search_bit_for_bit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """``kernel.mvc_point`` with a hint pair (the previous point's, in ``profile_points``)
     skips pairs whose quadratic is provably positive up to the hint's value; the MVC and the
     pair that sets it must be those of the full search over every pair, bitwise, for every
     hint — on random rows with static rows (a = 0), NaN coefficients, infinite bounds and
-    duplicated rows (exact ties, resolved to the first pair in either search) — and the
-    pruning must skip pairs (it is not vacuous)."""
+    duplicated rows (exact ties, resolved to the first pair in either search), and on rows of
+    ~1e-200 whose products underflow (``first_failure`` then reports a failure at 0 the
+    quadratic does not have, and the pruning must leave it to it: a case from a review) —
+    and the pruning must skip pairs: ``first_failure`` is called fewer times (counted on the
+    Python function, ``mvc_point.py_func``)."""
     rng = np.random.default_rng(3)
-    skipped = 0
+    cases = []
     for trial in range(400):
         m = int(rng.integers(1, 7))
         a, b, c, d = (rng.normal(size=(1, m)) for _ in range(4))
@@ -740,29 +744,48 @@ def test_mvc_pruned_by_a_hint_pair_is_the_full_search_bit_for_bit() -> None:
         if m > 2 and trial % 5 == 0:  # an exact tie: a duplicated row
             for x in (a, b, c, d, lo, hi):
                 x[0, 2] = x[0, 0]
+        cases.append((a, b, c, d, lo, hi))
+    tiny = 1e-200  # (4·qa·qc underflows)
+    cases.append(
+        (
+            np.array([[1.0, 1.0, 1.0]]),
+            np.array([[0.0, tiny, 0.0]]),
+            np.array([[0.0, 0.0, 0.5]]),
+            np.array([[0.0, 0.0, -1.0]]),
+            np.array([[0.0, 0.5 * tiny, 0.0]]),
+            np.array([[tiny, 2.5 * tiny, 1.0]]),
+        )
+    )
+    for n, (a, b, c, d, lo, hi) in enumerate(cases):
+        m = a.shape[1]
         work = np.empty((7, m))
         full = kernel.mvc_point(a, b, c, d, lo, hi, 0, work)
         for hj in range(-1, m):
             for hk in range(-1, m):
                 hinted = kernel.mvc_point(a, b, c, d, lo, hi, 0, work, hj, hk)
-                assert hinted[1:] == full[1:], (trial, hj, hk, hinted, full)
-                assert np.array_equal(np.array(hinted[0]), np.array(full[0])), (trial, hj, hk)
-        if full[1] >= 0 and full[1] != full[2] and math.isfinite(full[0]):
-            pruned = 0
-            cap = full[0]
-            inv = np.where(a[0] != 0, 1.0 / np.where(a[0] != 0, a[0], 1.0), 0.0)
-            bl, bu = np.where(a[0] > 0, lo[0], hi[0]), np.where(a[0] > 0, hi[0], lo[0])
-            for j in range(m):
-                for k in range(m):
-                    if a[0, j] == 0 or a[0, k] == 0 or not np.isfinite(bl[j] * bu[k]):
-                        continue
-                    qa = -b[0, k] * inv[k] + b[0, j] * inv[j]
-                    qb = -d[0, k] * inv[k] + d[0, j] * inv[j]
-                    qc = (bu[k] - c[0, k]) * inv[k] - (bl[j] - c[0, j]) * inv[j]
-                    low = qc + min(qa, 0.0) * cap * cap + min(qb, 0.0) * cap
-                    pruned += bool(low > 1e-8 * (abs(qc) + abs(qa) * cap * cap + abs(qb) * cap))
-            skipped += pruned
-    assert skipped > 100
+                assert hinted[1:] == full[1:], (n, hj, hk, hinted, full)
+                assert np.array_equal(np.array(hinted[0]), np.array(full[0])), (n, hj, hk)
+
+    calls = [0]
+    compiled = kernel.first_failure
+
+    def counted(qa: float, qb: float, qc: float) -> float:
+        calls[0] += 1
+        return float(compiled(qa, qb, qc))
+
+    monkeypatch.setattr(kernel, "first_failure", counted)
+    pure = kernel.mvc_point.py_func  # type: ignore[attr-defined]
+    unhinted = hinted_calls = 0
+    for a, b, c, d, lo, hi in cases:
+        work = np.empty((7, a.shape[1]))
+        with np.errstate(all="ignore"):  # (numpy scalars: inf·0 and NaN as the compiled code)
+            calls[0] = 0
+            full = pure(a, b, c, d, lo, hi, 0, work)
+            unhinted += calls[0]
+            calls[0] = 0
+            assert pure(a, b, c, d, lo, hi, 0, work, full[1], full[2]) == full
+            hinted_calls += calls[0]
+    assert hinted_calls < 0.6 * unhinted
 
 
 def test_compiled_bounds_at_one_state_equal_numpy_bit_for_bit(
@@ -840,10 +863,19 @@ def test_crossings_of_curves_without_compiled_form_are_decided_on_exact_anchors(
         original(self, *args, **kwargs)
         scanned.append(self._scan_each)
 
+    exact = [0]
+    anchors = kernel.KernelStep.exact_anchors
+
+    def exact_anchors(self):  # type: ignore[no-untyped-def]
+        exact[0] += 1
+        return anchors(self)
+
     monkeypatch.setattr(curves.CurveSet, "_packed", lambda self: None)
     monkeypatch.setattr(curves._KernelStepper, "__init__", init)
+    monkeypatch.setattr(kernel.KernelStep, "exact_anchors", exact_anchors)
     python = toptrack.solve(problem, verify=False, rtol=rtol)
     assert sum(scanned) >= 2
+    assert exact[0] >= 2  # (the exact re-steps decided there)
     assert compiled.status == python.status == "optimal"
     assert python.duration == pytest.approx(compiled.duration, rel=1e-11, abs=0)
     assert len(python.result.events) == len(compiled.result.events)

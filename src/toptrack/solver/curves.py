@@ -1279,8 +1279,10 @@ class _KernelStepper(_PieceStepper):
                 node = step._node_values()
                 g = meet.values(node)[0]
                 if not step.exact and np.any(g[1:] <= step.margin() * np.abs(node[1, 1:])):
-                    # (near another curve on the cheaper anchors: the exact re-steps decide,
-                    # as kernel.run_steps does for the curves it scans)
+                    # (near another curve on the cheaper anchors: the exact re-steps decide
+                    # the crossing, as kernel.run_steps does for the curves it scans; unlike
+                    # there, an event the kernel located on a direct re-step is kept, not
+                    # scanned again on these anchors — it is as accurate, ~2e-12 in the time)
                     g = meet.values(step.exact_anchors())[0]
                 other = _first_event(step, meet) if np.any(g[1:] <= 0) else None
             if other is not None:

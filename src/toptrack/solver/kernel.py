@@ -1927,6 +1927,19 @@ def first_failure(qa: float, qb: float, qc: float) -> float:
 
 
 @_jit
+def _in_range(x: float, y: float, z: float) -> bool:
+    """Whether each of ``x, y, z`` is zero or of a magnitude in [1e-70, 1e70]: then the
+    differences of such values a pair's quadratic takes are zero or above ~1e-86 and below
+    ~1e71, and :func:`first_failure`'s products of them normal numbers (NaN: ``False``)."""
+    return _ok(x) and _ok(y) and _ok(z)
+
+
+@_inline
+def _ok(q: float) -> bool:
+    return q == 0.0 or 1e-70 <= abs(q) <= 1e70
+
+
+@_jit
 def mvc_point(
     a: FloatArray,
     b: FloatArray,
@@ -1943,9 +1956,12 @@ def mvc_point(
     of rows (lower, upper candidate) that sets it; ``work`` is ``(7, m)`` scratch.
 
     ``(hj, hk)``: a pair likely to set it (the previous point's), or -1.  Its value ``B``
-    then skips every pair whose quadratic is provably positive on ``[0, B]`` (by more than
-    1e-8 of its terms' size: its failure is above ``B``, to far more than its round-off), so
-    it is neither the minimum nor tied with it — the same result, bitwise, as without."""
+    then skips every other pair whose quadratic is provably positive on ``[0, B]`` (by more
+    than 1e-8 of its terms' size: its failure is above ``B``, to far more than its
+    round-off), so it is neither the minimum nor tied with it — the same result, bitwise, as
+    without.  Only where :func:`first_failure`'s arithmetic is exact to round-off for every
+    pair (:func:`_in_range` of every row's terms: no product under- or overflows, which
+    would make it report a failure the quadratic does not have); else the full search."""
     m = a.shape[1]
     bl, bu, inv, pb, pd, pl, pu = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     for j in range(m):
@@ -1975,6 +1991,11 @@ def mvc_point(
     ):
         cap = first_failure(pb[hk] - pb[hj], pd[hk] - pd[hj], pu[hk] - pl[hj])
     prune = math.isfinite(cap)
+    for j in range(m):  # (every pair's first_failure exact to round-off: _in_range)
+        if prune and a[i, j] != 0.0:
+            pl_j = pl[j] if math.isfinite(bl[j]) else 0.0
+            pu_j = pu[j] if math.isfinite(bu[j]) else 0.0
+            prune = _in_range(pb[j], pd[j], pl_j) and _in_range(pu_j, 0.0, 0.0)
     cap2 = cap * cap
     for j in range(m):
         if a[i, j] == 0.0 or not math.isfinite(bl[j]):
@@ -1985,7 +2006,7 @@ def mvc_point(
             qa = pb[k] - pb[j]
             qb = pd[k] - pd[j]
             qc = pu[k] - pl[j]
-            if prune:
+            if prune and (j != hj or k != hk):
                 low = qc + min(qa, 0.0) * cap2 + min(qb, 0.0) * cap
                 if low > 1e-8 * (abs(qc) + abs(qa) * cap2 + abs(qb) * cap):
                     continue
@@ -3106,6 +3127,7 @@ _ARC_TRANSFORM = _lobatto_transform(ARC_POINTS)
 _ARC_TRANSFORM_T = np.ascontiguousarray(_ARC_TRANSFORM.T)
 """(Its transpose: :func:`arc_check` sums every coefficient at once, point by point.)"""
 _ARC_GAPS = np.diff(-np.cos(np.pi * np.arange(ARC_POINTS) / (ARC_POINTS - 1)))
+"""The gaps between the Chebyshev–Lobatto points of ``[−1, 1]``."""
 _ARC_COS = np.array(
     [
         [math.cos(math.pi * j * (ARC_POINTS - 1 - i) / (ARC_POINTS - 1)) for i in range(ARC_POINTS)]
@@ -3114,7 +3136,6 @@ _ARC_COS = np.array(
 )
 """``cos(π j (n − i) / n)`` for :func:`arc_time` (``n = ARC_POINTS − 1``), as it computed them
 point by point (``math.cos``: the same function as the compiled code's)."""
-"""The gaps between the Chebyshev–Lobatto points of ``[−1, 1]``."""
 
 
 @_jit
@@ -3332,7 +3353,8 @@ def arc_time(g: FloatArray, w: float, out: FloatArray) -> float:
     (how well its interpolant has converged)."""
     n = g.size - 1
     cg = np.zeros(n + 3)
-    cosines = _ARC_COS  # (g.size is ARC_POINTS)
+    cosines = _ARC_COS
+    assert g.size == cosines.shape[0]  # (the arc's points: series_arc)
     for j in range(n + 1):
         acc = 0.0
         for i in range(n + 1):
