@@ -1257,7 +1257,7 @@ class _KernelStepper(_PieceStepper):
         count_step(compiled=True)
         hit = None if index < 0 else (step.t0 + theta * step.h, int(self.index[index]))
         if self.meet_index >= 0 and (may_meet or self._scan_each):
-            located = getattr(step, "meet", None)
+            located = step.meet
             if located is not None:  # (located by the kernel on a direct re-step)
                 h = step.t1 - step.t0
                 theta = float(located[0])

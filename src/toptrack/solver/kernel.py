@@ -1670,13 +1670,15 @@ def run_steps(
     :func:`step_scan` result to ``results[i]`` (``results[i, 7]`` = 1 if its anchors are
     the exact re-steps, ``results[i, 8]`` = 1 if the crossing scan is needed — on exact
     anchors, recomputed here if need be; on the cheaper anchors another curve within
-    :func:`cheap_margin` of this one counts — unless it is a clear crossing
-    (:func:`clear_meet`, and the step's event, if any, located on a direct re-step): then
+    :func:`cheap_margin` of this one counts (:func:`meet_anchor`) — unless it is a clear
+    crossing (:func:`clear_meet`, and the step's event, if any, located on a direct
+    re-step): then
     ``results[i, 13:17]`` = (its θ, 1, σ and ṡ there), located on direct re-steps by
     :func:`exact_root`; ``results[i, 14]`` = 0 otherwise).  Returns the number of steps
     ``n``, and −(n + 1) if the step size collapsed after them (``results[n, :3]`` then holds
     where)."""
     npt = cheb.size
+    other = np.empty(npt)  # (the other curves' ṡ at a step's anchors: meet_anchor)
     for i in range(nodes.shape[0]):
         status = step_scan(
             edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row, order_, bound,
@@ -1689,36 +1691,38 @@ def run_steps(
         results[i, 8] = 0.0
         results[i, 14] = 0.0
         margin = 0.0 if results[i, 7] != 0.0 else cheap_margin(rtol)  # (not exact anchors)
-        if meet == 1 and _meets(
-            origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
-            m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
-        ):  # fmt: skip
+        p1 = -1
+        if meet == 1:
+            p1 = meet_anchor(
+                origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
+                m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, other,
+            )  # fmt: skip
+        if p1 >= 1:
             direct = False
             hs = results[i, 0] - t
-            if results[i, 7] == 0.0 and (results[i, 5] < 0 or results[i, 10] != 0.0):
+            if (
+                results[i, 7] == 0.0
+                and (results[i, 5] < 0 or results[i, 10] != 0.0)
+                and clear_meet(nodes[i], other, p1, margin)
+            ):
                 # a clear crossing (and no event, or one located on a re-step): located on
                 # direct re-steps too
-                p1 = clear_meet(
-                    origin, nodes[i], margin, m_origins, m_increasing, m_key_off, m_keys,
+                theta = meet_event(
+                    nodes[i], 0.0, hs, origin, m_origins, m_increasing, m_key_off, m_keys,
                     m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
                 )  # fmt: skip
-                if p1 >= 1:
-                    theta = meet_event(
-                        nodes[i], 0.0, hs, origin, m_origins, m_increasing, m_key_off, m_keys,
-                        m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+                if cheb[p1 - 1] <= theta <= cheb[p1]:
+                    kk = np.empty((tab_b.size, 2))
+                    done = exact_root(
+                        edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row,
+                        order_, bound, origin, wlo, whi, kinds, rows, sides, values,
+                        direction, s_limit, m_origins, m_increasing, m_key_off, m_keys,
+                        m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, ys, yv, hs,
+                        nodes[i], -1, cheb[p1 - 1], cheb[p1], theta, kk, 0, results[i],
+                        13, 14,
                     )  # fmt: skip
-                    if cheb[p1 - 1] <= theta <= cheb[p1]:
-                        kk = np.empty((tab_b.size, 2))
-                        done = exact_root(
-                            edges, coef, ndeg, acols, m, r, lo, hi, elo, ehi, active_row,
-                            order_, bound, origin, wlo, whi, kinds, rows, sides, values,
-                            direction, s_limit, m_origins, m_increasing, m_key_off, m_keys,
-                            m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, ys, yv, hs,
-                            nodes[i], -1, cheb[p1 - 1], cheb[p1], theta, kk, 0, results[i],
-                            13, 14,
-                        )  # fmt: skip
-                        results[i, 6] += abs(done) * (tab_b.size - 1) + 1
-                        direct = done > 0
+                    results[i, 6] += abs(done) * (tab_b.size - 1) + 1
+                    direct = done > 0
             if direct:
                 results[i, 8] = 1.0
             elif results[i, 7] == 0.0:  # the crossing is located on the exact extension
@@ -1735,9 +1739,12 @@ def run_steps(
                     origin, wlo, whi, kinds, rows, sides, values, direction, s_limit,
                     nodes[i], results[i], 0.0,
                 )  # fmt: skip
-                if _meets(
-                    origin, nodes[i], 0.0, m_origins, m_increasing, m_key_off, m_keys,
-                    m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks,
+                if (
+                    meet_anchor(
+                        origin, nodes[i], 0.0, m_origins, m_increasing, m_key_off, m_keys,
+                        m_step_off, m_nodes, m_t0s, m_hs, m_spans, m_slacks, other,
+                    )
+                    >= 1
                 ):  # fmt: skip
                     results[i, 8] = 1.0
             else:
@@ -1749,7 +1756,7 @@ def run_steps(
 
 
 @_jit
-def clear_meet(
+def meet_anchor(
     origin: float,
     node: FloatArray,
     margin: float,
@@ -1763,52 +1770,13 @@ def clear_meet(
     m_hs: FloatArray,
     m_spans: FloatArray,
     m_slacks: FloatArray,
+    other: FloatArray,
 ) -> int:
-    """The anchor ``p`` ending the first bracket ``[θ_(p−1), θ_p]`` in which the other curves
-    come within ``margin`` (relative to ``ṡ``, as :func:`_meets`) of a step's anchors
-    ``node``, if that is a clear crossing that the exact re-steps to every anchor would
-    bracket the same (:func:`meet_event`): above this curve at the start, below it by more
-    than the margin at ``θ_p``; else -1."""
+    """The first anchor ``p ≥ 1`` of a step's anchors ``node`` at which another curve is
+    within ``margin`` (relative to ``ṡ``) of them or below them, -1 if none; ``other`` gets
+    the other curves' lowest ``ṡ`` at every anchor (NaN where none reaches)."""
     npt = cheb.size
     s_anchor = np.empty(npt)
-    other = np.empty(npt)
-    for p in range(npt):
-        s_anchor[p] = origin + node[0, p]
-    envelope_velocity(
-        s_anchor, m_origins, m_increasing, m_key_off, m_keys, m_step_off, m_nodes, m_t0s,
-        m_hs, m_spans, m_slacks, other,
-    )  # fmt: skip
-    if not (other[0] - node[1, 0] > 0.0 and math.isfinite(other[0])):
-        return -1
-    for p in range(1, npt):
-        gap = other[p] - node[1, p]
-        tol = margin * abs(node[1, p])
-        if not math.isnan(other[p]) and gap <= tol:
-            return p if gap < -tol else -1
-    return -1
-
-
-@_jit
-def _meets(
-    origin: float,
-    node: FloatArray,
-    margin: float,
-    m_origins: FloatArray,
-    m_increasing: IntArray,
-    m_key_off: IntArray,
-    m_keys: FloatArray,
-    m_step_off: IntArray,
-    m_nodes: FloatArray,
-    m_t0s: FloatArray,
-    m_hs: FloatArray,
-    m_spans: FloatArray,
-    m_slacks: FloatArray,
-) -> bool:
-    """Whether another curve is within ``margin`` (relative to ``ṡ``) of a step's anchors
-    ``node`` after its start, or below them."""
-    npt = cheb.size
-    s_anchor = np.empty(npt)
-    other = np.empty(npt)
     for p in range(npt):
         s_anchor[p] = origin + node[0, p]
     envelope_velocity(
@@ -1817,8 +1785,21 @@ def _meets(
     )  # fmt: skip
     for p in range(1, npt):
         if not math.isnan(other[p]) and other[p] - node[1, p] <= margin * abs(node[1, p]):
-            return True
-    return False
+            return p
+    return -1
+
+
+@_inline
+def clear_meet(node: FloatArray, other: FloatArray, p: int, margin: float) -> bool:
+    """Whether the other curves' first approach (:func:`meet_anchor`: at anchor ``p``,
+    their ``ṡ`` ``other``) is a clear crossing that the exact re-steps to every anchor would
+    bracket the same (:func:`meet_event`): above this curve at the start, below it by more
+    than the margin at ``θ_p``."""
+    return (
+        math.isfinite(other[0])
+        and other[0] - node[1, 0] > 0.0
+        and other[p] - node[1, p] < -margin * abs(node[1, p])
+    )
 
 
 @_jit
